@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.20)
+project(penumbra VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PENUMBRA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PENUMBRA_FUZZ "Build the libFuzzer target (needs clang)" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(PENUMBRA_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(embree 3.13 REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(OpenImageIO REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(glm REQUIRED)
+find_package(TBB REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(fmt REQUIRED)
+
+# solver/: scene -> effect plan -> hierarchy and links -> solution. Knows nothing of outputs.
+file(GLOB PENUMBRA_SOLVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/solver/*.cpp)
+add_library(penumbra_solver ${PENUMBRA_SOLVER_SOURCES})
+target_include_directories(penumbra_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(penumbra_solver PUBLIC glm::glm fmt::fmt PRIVATE embree TBB::tbb tinyobjloader::tinyobjloader)
+
+# exporters/: read a Solution, write files renderers import.
+file(GLOB PENUMBRA_EXPORTER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/exporters/*.cpp)
+add_library(penumbra_exporters ${PENUMBRA_EXPORTER_SOURCES})
+target_link_libraries(penumbra_exporters PUBLIC penumbra_solver nlohmann_json::nlohmann_json
+                      PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR)
+
+# study/: accuracy against time: reference solutions, error on a grid, the Cycles peer.
+file(GLOB PENUMBRA_STUDY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/study/*.cpp)
+add_library(penumbra_study ${PENUMBRA_STUDY_SOURCES})
+target_link_libraries(penumbra_study PUBLIC penumbra_exporters)
+
+# plugin/: the penumbra command line and its progress protocol.
+file(GLOB PENUMBRA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugin/*.cpp)
+add_executable(penumbra ${PENUMBRA_CLI_SOURCES})
+target_link_libraries(penumbra PRIVATE penumbra_study CLI11::CLI11 TBB::tbb)
+target_compile_definitions(penumbra PRIVATE PENUMBRA_VERSION="${PROJECT_VERSION}")
+
+if(PROJECT_IS_TOP_LEVEL)
+  include(CTest)
+  if(BUILD_TESTING)
+    add_subdirectory(tests)
+  endif()
+endif()

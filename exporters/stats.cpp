@@ -1,0 +1,46 @@
+#include "exporters/stats.h"
+
+#include <fstream>
+
+#include "solver/errors.h"
+
+namespace penumbra {
+
+nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan) {
+  const SolveStats& s = solution.stats;
+  nlohmann::json objects = nlohmann::json::array();
+  for (std::size_t o = 0; o < solution.scene->objects.size(); ++o) {
+    double area = 0;
+    const Rgb mean = solution.object_mean_radiosity(static_cast<int>(o), &area);
+    objects.push_back({{"name", solution.scene->objects[o].name}, {"area", area}, {"mean_radiosity", {mean.r, mean.g, mean.b}}});
+  }
+  return {
+      {"scene", solution.scene->path},
+      {"oracle", s.oracle},
+      {"eps", s.eps},
+      {"T", s.T},
+      {"samples", s.samples},
+      {"lower_bound", s.lower_bound},
+      {"patches", s.patches},
+      {"elements", s.elements},
+      {"leaves", s.leaves},
+      {"links", s.links},
+      {"rays", s.rays},
+      {"iterations", s.iterations},
+      {"residual", s.residual},
+      {"seconds", {{"load", s.seconds.load}, {"plan", s.seconds.plan}, {"refine", s.seconds.refine},
+                   {"solve", s.seconds.solve}, {"total", s.seconds.total}}},
+      {"effects", {{"visibility", plan.trace_visibility}, {"penumbra_weight", plan.weight_penumbrae},
+                   {"channels", plan.channels}, {"notes", plan.notes}}},
+      {"warnings", s.warnings},
+      {"objects", objects},
+  };
+}
+
+void write_json(const nlohmann::json& document, const std::filesystem::path& file) {
+  std::ofstream out(file);
+  out << document.dump(2) << '\n';
+  if (!out) throw OutputError("cannot write " + file.string());
+}
+
+}  // namespace penumbra

@@ -1,0 +1,62 @@
+// The penumbra command line. Exit codes (README.md, "Errors and exit codes"):
+//   0 success; 1 internal error; 2 bad command line or option value; 3 unreadable or malformed
+//   input; 4 nothing to bake; 5 an output could not be written; 130 interrupted (Ctrl-C).
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "plugin/bake_command.h"
+#include "plugin/progress_display.h"
+#include "solver/errors.h"
+
+namespace {
+
+int report(const std::string& message, int code) {
+  std::fprintf(stderr, "penumbra: error: %s\n", message.c_str());
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Penumbra: a hierarchical radiosity light baker (tighter error bounds, penumbra-weighted refinement)"};
+  app.set_version_flag("--version", std::string("penumbra ") + PENUMBRA_VERSION);
+  app.require_subcommand(1);
+  penumbra::BakeOptions bake;
+  penumbra::setup_bake(app, bake);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    return report(e.what(), 2);
+  }
+  penumbra::install_interrupt_handler();
+  const bool json = bake.progress == "json";
+  const auto fail = [&](const std::string& message, int code) {
+    if (json) std::fprintf(stderr, "{\"event\":\"error\",\"exit_code\":%d,\"message\":%s}\n", code,
+                           nlohmann::json(message).dump().c_str());
+    return json ? code : report(message, code);
+  };
+  try {
+    return penumbra::run_bake(bake);
+  } catch (const penumbra::OptionError& e) {
+    return fail(e.what(), 2);
+  } catch (const penumbra::NothingToBake& e) {
+    return fail(e.what(), 4);
+  } catch (const penumbra::InputError& e) {
+    return fail(e.what(), 3);
+  } catch (const penumbra::OutputError& e) {
+    return fail(e.what(), 5);
+  } catch (const penumbra::Interrupted& e) {
+    return fail("interrupted: nothing was written", 130);
+  } catch (const std::exception& e) {
+    return fail(std::string("internal error: ") + e.what(), 1);
+  }
+}

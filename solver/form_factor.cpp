@@ -1,0 +1,110 @@
+#include "solver/form_factor.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace penumbra {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Newell's normal: twice the vector area, valid for any planar polygon whatever its convexity.
+Vec3 vector_area_times_two(const std::vector<Vec3>& polygon) {
+  Vec3 sum(0.0);
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    sum += glm::cross(polygon[i], polygon[(i + 1) % polygon.size()]);
+  }
+  return sum;
+}
+
+double polygon_extent(const std::vector<Vec3>& polygon) {
+  Vec3 lo = polygon[0], hi = polygon[0];
+  for (const Vec3& p : polygon) {
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+  }
+  return glm::length(hi - lo);
+}
+
+}  // namespace
+
+std::vector<Vec3> clip_polygon_to_half_space(const std::vector<Vec3>& polygon, const Vec3& origin,
+                                             const Vec3& normal) {
+  std::vector<Vec3> clipped;
+  const std::size_t count = polygon.size();
+  clipped.reserve(count + 2);
+  for (std::size_t i = 0; i < count; ++i) {
+    const Vec3& current = polygon[i];
+    const Vec3& next = polygon[(i + 1) % count];
+    const double d_current = glm::dot(current - origin, normal);
+    const double d_next = glm::dot(next - origin, normal);
+    if (d_current >= 0) clipped.push_back(current);
+    // Only a strict sign change makes a new vertex: a vertex on the plane is kept as it is, once.
+    if ((d_current > 0 && d_next < 0) || (d_current < 0 && d_next > 0)) {
+      const double t = d_current / (d_current - d_next);
+      clipped.push_back(current + t * (next - current));
+    }
+  }
+  return clipped;
+}
+
+std::vector<Vec3> intersect_convex_polygons(const std::vector<Vec3>& a, const std::vector<Vec3>& b,
+                                            const Vec3& plane_normal) {
+  if (a.size() < 3 || b.size() < 3) return {};
+  // Inward edge normals of b need its winding about plane_normal.
+  const double winding = glm::dot(vector_area_times_two(b), plane_normal) >= 0 ? 1.0 : -1.0;
+  std::vector<Vec3> result = a;
+  for (std::size_t j = 0; j < b.size() && result.size() >= 3; ++j) {
+    const Vec3 edge = b[(j + 1) % b.size()] - b[j];
+    const Vec3 inward = winding * glm::cross(plane_normal, edge);
+    if (glm::dot(inward, inward) == 0) continue;  // a repeated vertex of b bounds nothing
+    result = clip_polygon_to_half_space(result, b[j], inward);
+  }
+  if (result.size() < 3) return {};
+  return result;
+}
+
+double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::vector<Vec3>& polygon) {
+  if (polygon.size() < 3) return 0.0;
+  const Vec3 area_vector = vector_area_times_two(polygon);
+  const double area_vector_length = glm::length(area_vector);
+  if (area_vector_length == 0) return 0.0;
+  // A point in the polygon's plane sees it edge-on (this includes points on its edges); the
+  // tolerance is a few roundings of the height, above which the contour formula stays accurate.
+  const double extent = polygon_extent(polygon);
+  const double height = glm::dot(x - polygon[0], area_vector / area_vector_length);
+  if (std::abs(height) <= 1e-14 * extent) return 0.0;
+
+  const std::vector<Vec3> visible = clip_polygon_to_half_space(polygon, x, n);
+  if (visible.size() < 3) return 0.0;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < visible.size(); ++i) {
+    const Vec3 r_i = visible[i] - x;
+    const Vec3 r_next = visible[(i + 1) % visible.size()] - x;
+    const Vec3 normal_of_edge_plane = glm::cross(r_i, r_next);
+    const double sine_term = glm::length(normal_of_edge_plane);
+    // x on the edge's line outside the edge (angle 0) adds nothing; x off the polygon's plane
+    // cannot lie on the edge itself.
+    if (sine_term == 0) continue;
+    const double angle = std::atan2(sine_term, glm::dot(r_i, r_next));
+    sum += angle * glm::dot(n, normal_of_edge_plane) / sine_term;
+  }
+  return std::clamp(std::abs(sum) / (2.0 * kPi), 0.0, 1.0);
+}
+
+double parallel_rectangles_form_factor(double a, double b, double c) {
+  const double X = a / c;
+  const double Y = b / c;
+  const double X2 = X * X;
+  const double Y2 = Y * Y;
+  const double sqrt_1_Y2 = std::sqrt(1 + Y2);
+  const double sqrt_1_X2 = std::sqrt(1 + X2);
+  const double bracket = 0.5 * std::log((1 + X2) * (1 + Y2) / (1 + X2 + Y2)) +
+                         X * sqrt_1_Y2 * std::atan(X / sqrt_1_Y2) +
+                         Y * sqrt_1_X2 * std::atan(Y / sqrt_1_X2) - X * std::atan(X) -
+                         Y * std::atan(Y);
+  return 2.0 / (kPi * X * Y) * bracket;
+}
+
+}  // namespace penumbra

@@ -1,0 +1,28 @@
+// Analytic form factors (no visibility): the ground truth the sampled estimates are checked against,
+// and the bounded estimate used where the kernel is singular (elements that touch).
+#pragma once
+
+#include <vector>
+
+#include "solver/scene.h"
+
+namespace penumbra {
+
+// Differential-area-to-polygon form factor by Lambert's contour formula, from point x with unit
+// normal n to the polygon (any winding, convex or not, planar). The polygon is first clipped to the
+// half-space in front of x's tangent plane; a point in the polygon's plane gives 0. Result in [0, 1].
+double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::vector<Vec3>& polygon);
+
+// Clips a convex or concave polygon to the half-space {p : dot(p - origin, normal) >= 0}
+// (Sutherland-Hodgman). May return fewer than 3 points.
+std::vector<Vec3> clip_polygon_to_half_space(const std::vector<Vec3>& polygon, const Vec3& origin,
+                                             const Vec3& normal);
+
+// Intersection of two convex polygons lying in one plane with the given normal. May be empty.
+std::vector<Vec3> intersect_convex_polygons(const std::vector<Vec3>& a, const std::vector<Vec3>& b,
+                                            const Vec3& plane_normal);
+
+// Closed form of two parallel, directly opposed a x b rectangles at distance c (reference-data.md).
+double parallel_rectangles_form_factor(double a, double b, double c);
+
+}  // namespace penumbra

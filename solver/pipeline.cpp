@@ -1,0 +1,157 @@
+#include "solver/pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include <fmt/format.h>
+#include <tbb/global_control.h>
+
+#include "solver/element_tree.h"
+#include "solver/errors.h"
+#include "solver/radiosity_solve.h"
+#include "solver/refinement.h"
+#include "solver/refinement_oracle.h"
+#include "solver/visibility.h"
+
+namespace penumbra {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+void warn(SolveStats& stats, ProgressObserver* progress, const std::string& message) {
+  stats.warnings.push_back(message);
+  if (progress) progress->warn(message);
+}
+
+double max_channel(const Rgb& c) { return std::max({c.r, c.g, c.b}); }
+
+// Per element index, the largest channel of its radiosity relative to the brightest emitter.
+std::vector<double> relative_brightness(const std::vector<Rgb>& radiosity, double brightest) {
+  std::vector<double> out(radiosity.size());
+  for (std::size_t i = 0; i < radiosity.size(); ++i) out[i] = max_channel(radiosity[i]) / brightest;
+  return out;
+}
+
+struct Refined {
+  std::unique_ptr<Hierarchy> hierarchy;
+  std::vector<Link> links;
+  SolveResult solve;
+  std::uint64_t rays = 0;
+};
+
+Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, const EffectPlan& plan,
+                         const RefinementOracle& oracle, const VisibilityOracle* visibility,
+                         ProgressObserver* progress, SolveStats& stats) {
+  Refined out;
+  out.hierarchy = std::make_unique<Hierarchy>(scene);
+  RefinementBudget budget{settings.max_links, settings.memory_budget_mb * 1024 * 1024};
+  Refiner refiner(*out.hierarchy, plan, oracle, settings, visibility, progress, budget);
+  double brightest = 0;
+  std::vector<double> patch_brightness;
+  for (const Patch& p : scene.patches) brightest = std::max(brightest, max_channel(scene.material_of(p).emission));
+  for (const Patch& p : scene.patches) patch_brightness.push_back(max_channel(scene.material_of(p).emission) / brightest);
+
+  auto start = Clock::now();
+  out.links = refiner.refine_all(patch_brightness);
+  stats.seconds.refine += seconds_since(start);
+  start = Clock::now();
+  out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress);
+  stats.seconds.solve += seconds_since(start);
+  // Brightness-driven refinement (BF) repeats once the sources' radiosity is known.
+  for (int round = 0; oracle.brightness_driven() && round < 3; ++round) {
+    start = Clock::now();
+    const bool split = refiner.refine_again(out.links, relative_brightness(out.solve.radiosity, brightest));
+    stats.seconds.refine += seconds_since(start);
+    if (!split) break;
+    start = Clock::now();
+    out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress);
+    stats.seconds.solve += seconds_since(start);
+  }
+  out.rays = refiner.rays();
+  return out;
+}
+
+}  // namespace
+
+void validate_settings(const SolverSettings& s) {
+  make_oracle(s.oracle);
+  if (!(s.eps > 0) || !std::isfinite(s.eps)) throw OptionError(fmt::format("--eps {} must be a positive number", s.eps));
+  if (!(s.T >= 0) || !std::isfinite(s.T)) throw OptionError(fmt::format("--T {} must be zero or positive", s.T));
+  if (s.samples < 1 || s.samples > 1024) throw OptionError(fmt::format("--samples {} must be in 1..1024", s.samples));
+  if (!(s.min_area >= 0) || !std::isfinite(s.min_area)) throw OptionError(fmt::format("--min-area {} must be zero (automatic) or positive", s.min_area));
+  if (!(s.tol > 0) || !(s.tol < 1)) throw OptionError(fmt::format("--tol {} must be in (0, 1)", s.tol));
+  if (s.threads < 0) throw OptionError(fmt::format("--threads {} must be zero (all cores) or positive", s.threads));
+  if (s.max_iterations < 1) throw OptionError(fmt::format("--max-iterations {} must be positive", s.max_iterations));
+}
+
+Solution solve_scene(const Scene& scene, const SolverSettings& settings, ProgressObserver* progress, EffectPlan* plan_out) {
+  validate_settings(settings);
+  const auto start = Clock::now();
+  std::unique_ptr<tbb::global_control> thread_limit;
+  if (settings.threads > 0)
+    thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                         static_cast<std::size_t>(settings.threads));
+  Solution solution;
+  solution.scene = &scene;
+  SolveStats& stats = solution.stats;
+  stats.oracle = settings.oracle;
+  stats.eps = settings.eps;
+  stats.T = settings.T;
+  stats.samples = settings.samples;
+  stats.lower_bound = settings.lower_bound == LowerBound::zero ? "zero" : "sampled";
+  stats.patches = scene.patches.size();
+  for (const std::string& w : scene.warnings) stats.warnings.push_back(w);
+
+  auto oracle = make_oracle(settings.oracle);
+  const EffectPlan plan = plan_effects(scene, oracle->weighted());
+  if (plan_out) *plan_out = plan;
+  std::unique_ptr<VisibilityOracle> visibility;
+  if (plan.trace_visibility) visibility = std::make_unique<VisibilityOracle>(scene);
+  stats.seconds.plan = seconds_since(start);
+
+  SolverSettings attempt = settings;
+  Refined refined;
+  for (;;) {
+    try {
+      refined = refine_and_solve(scene, attempt, plan, *oracle, visibility.get(), progress, stats);
+      break;
+    } catch (const BudgetExceeded&) {
+      attempt.eps *= 2;
+      warn(stats, progress, fmt::format("link or memory budget reached: refining again at Feps {} (coarser)", attempt.eps));
+    }
+  }
+  if (!refined.solve.converged)
+    warn(stats, progress, fmt::format("the solve stopped after {} sweeps (--max-iterations) with error bound {:.3g} above --tol",
+                                      refined.solve.iterations, refined.solve.residual));
+  stats.eps = attempt.eps;
+  stats.links = refined.links.size();
+  stats.rays = refined.rays + (visibility ? 0 : 0);
+  stats.iterations = refined.solve.iterations;
+  stats.residual = refined.solve.residual;
+
+  const Hierarchy& hierarchy = *refined.hierarchy;
+  for (int p = 0; p < hierarchy.patch_count(); ++p) {
+    solution.patch_leaf_begin.push_back(solution.leaves.size());
+    for_each_element(hierarchy.root(p), [&](const Element& e) {
+      ++stats.elements;
+      if (!e.is_leaf()) return;
+      const Rgb& b = refined.solve.radiosity[e.index];
+      if (!std::isfinite(b.r) || !std::isfinite(b.g) || !std::isfinite(b.b) || b.r < 0 || b.g < 0 || b.b < 0)
+        throw NumericalError(fmt::format("patch {} (line {}): radiosity is not finite and non-negative", p, scene.patches[p].line));
+      solution.leaves.push_back({p, e.corner_count, e.corners, e.area, b});
+    });
+  }
+  solution.patch_leaf_begin.push_back(solution.leaves.size());
+  stats.leaves = solution.leaves.size();
+  solution.mesh = build_conforming_mesh(scene, solution.leaves, solution.patch_leaf_begin);
+  stats.seconds.total = seconds_since(start);
+  return solution;
+}
+
+}  // namespace penumbra

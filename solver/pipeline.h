@@ -1,0 +1,18 @@
+// The whole solver in one call: scene -> effect plan -> hierarchy and links -> solution.
+#pragma once
+
+#include "solver/effect_plan.h"
+#include "solver/progress.h"
+#include "solver/settings.h"
+#include "solver/solution.h"
+
+namespace penumbra {
+
+// Checks settings (OptionError), plans, refines (coarsening if a budget is reached), solves, and
+// returns the leaves, their conforming mesh and the statistics. Everything it returns is finite.
+Solution solve_scene(const Scene& scene, const SolverSettings& settings, ProgressObserver* progress = nullptr,
+                     EffectPlan* plan_out = nullptr);
+
+void validate_settings(const SolverSettings& settings);
+
+}  // namespace penumbra

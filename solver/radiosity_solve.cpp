@@ -1,0 +1,143 @@
+#include "solver/radiosity_solve.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "solver/errors.h"
+
+namespace penumbra {
+namespace {
+
+struct Incoming {
+  int source;
+  double form_factor;
+};
+
+// The hierarchy flattened for the sweeps: children and incoming links by element index.
+struct FlatHierarchy {
+  std::vector<const Element*> elements;
+  std::vector<std::size_t> patch_begin;           // elements of patch p: [patch_begin[p], patch_begin[p+1])
+  std::vector<std::size_t> incoming_begin;        // links into element e: [incoming_begin[e], ...[e+1])
+  std::vector<Incoming> incoming;
+};
+
+FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links) {
+  FlatHierarchy flat;
+  for (int p = 0; p < hierarchy.patch_count(); ++p) {
+    flat.patch_begin.push_back(flat.elements.size());
+    for_each_element(hierarchy.root(p), [&](const Element& e) { flat.elements.push_back(&e); });
+  }
+  flat.patch_begin.push_back(flat.elements.size());
+  std::vector<std::size_t> count(flat.elements.size() + 1, 0);
+  for (const Link& l : links) {
+    if (l.form_factor > 0) ++count[l.receiver->index];
+    if (l.reverse_form_factor > 0) ++count[l.source->index];
+  }
+  flat.incoming_begin.assign(flat.elements.size() + 1, 0);
+  for (std::size_t e = 0; e < flat.elements.size(); ++e) flat.incoming_begin[e + 1] = flat.incoming_begin[e] + count[e];
+  flat.incoming.resize(flat.incoming_begin.back());
+  std::vector<std::size_t> fill(flat.incoming_begin.begin(), flat.incoming_begin.end() - 1);
+  for (const Link& l : links) {
+    if (l.form_factor > 0) flat.incoming[fill[l.receiver->index]++] = {l.source->index, l.form_factor};
+    if (l.reverse_form_factor > 0) flat.incoming[fill[l.source->index]++] = {l.receiver->index, l.reverse_form_factor};
+  }
+  return flat;
+}
+
+class GaussSeidelSweeper {
+ public:
+  GaussSeidelSweeper(const Scene& scene, const FlatHierarchy& flat, int channels)
+      : scene_(scene), flat_(flat), channels_(channels), radiosity_(flat.elements.size(), Rgb(0.0)),
+        gathered_(flat.elements.size(), Rgb(0.0)) {}
+
+  // One sweep over all patches; returns the largest change of a leaf's radiosity.
+  double sweep() {
+    double change = 0;
+    for (std::size_t p = 0; p + 1 < flat_.patch_begin.size(); ++p) {
+      const Material& m = scene_.materials[scene_.patches[p].material];
+      for (std::size_t e = flat_.patch_begin[p]; e < flat_.patch_begin[p + 1]; ++e) {
+        const std::size_t begin = flat_.incoming_begin[e], end = flat_.incoming_begin[e + 1];
+        if (channels_ == 1) {
+          double sum = 0;
+          for (std::size_t i = begin; i < end; ++i) sum += flat_.incoming[i].form_factor * radiosity_[flat_.incoming[i].source].r;
+          gathered_[e] = Rgb(m.reflectance.r * sum);
+        } else {
+          Rgb sum(0.0);
+          for (std::size_t i = begin; i < end; ++i) sum += flat_.incoming[i].form_factor * radiosity_[flat_.incoming[i].source];
+          gathered_[e] = m.reflectance * sum;
+        }
+      }
+      const Element& root = *flat_.elements[flat_.patch_begin[p]];
+      push_pull(root, Rgb(0.0), m.emission, change);
+    }
+    return change;
+  }
+  const std::vector<Rgb>& radiosity() const { return radiosity_; }
+
+ private:
+  // Pushes gathered light down to the leaves, where emission is added, and pulls area-weighted
+  // means back up, so every element's radiosity is that of its leaves.
+  Rgb push_pull(const Element& e, const Rgb& from_above, const Rgb& emission, double& change) {
+    const Rgb down = from_above + gathered_[e.index];
+    Rgb result(0.0);
+    if (e.is_leaf()) {
+      result = emission + down;
+      for (int c = 0; c < channels_; ++c) change = std::max(change, std::abs(result[c] - radiosity_[e.index][c]));
+    } else {
+      for (const auto& child : e.children) result += (child->area / e.area) * push_pull(*child, down, emission, change);
+    }
+    radiosity_[e.index] = result;
+    return result;
+  }
+
+  const Scene& scene_;
+  const FlatHierarchy& flat_;
+  int channels_;
+  std::vector<Rgb> radiosity_, gathered_;
+};
+
+}  // namespace
+
+std::size_t index_elements(Hierarchy& hierarchy) {
+  int next = 0;
+  for (int p = 0; p < hierarchy.patch_count(); ++p)
+    for_each_element(hierarchy.root(p), [&](Element& e) { e.index = next++; });
+  return static_cast<std::size_t>(next);
+}
+
+SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links, const EffectPlan& plan,
+                            const SolverSettings& settings, ProgressObserver* progress) {
+  const Scene& scene = hierarchy.scene();
+  index_elements(hierarchy);
+  const FlatHierarchy flat = flatten(hierarchy, links);
+  double rho = 0;
+  for (const Material& m : scene.materials)
+    for (int c = 0; c < plan.channels; ++c) rho = std::max(rho, m.reflectance[c]);
+  GaussSeidelSweeper sweeper(scene, flat, plan.channels);
+  SolveResult result;
+  const double contraction = rho / (1 - rho);
+  while (result.iterations < settings.max_iterations) {
+    if (progress && progress->cancelled()) throw Interrupted();
+    const double change = sweeper.sweep();
+    ++result.iterations;
+    double b_max = 0;
+    for (const Rgb& b : sweeper.radiosity()) b_max = std::max({b_max, b.r, b.g, b.b});
+    result.residual = b_max > 0 ? change * contraction / b_max : 0;
+    if (!std::isfinite(result.residual)) throw NumericalError("the solve diverged (non-finite radiosity)");
+    if (progress && result.iterations % 8 == 0) {
+      // Progress in orders of magnitude of the error bound still to shed.
+      const double remaining = std::max(0.0, std::log10(std::max(result.residual, 1e-300) / settings.tol));
+      progress->update("solve", result.iterations, result.iterations + remaining * 8);
+    }
+    if (result.iterations >= 2 && result.residual <= settings.tol) {
+      result.converged = true;
+      break;
+    }
+  }
+  result.radiosity = sweeper.radiosity();
+  if (plan.channels == 1)
+    for (Rgb& b : result.radiosity) b.g = b.b = b.r;
+  return result;
+}
+
+}  // namespace penumbra

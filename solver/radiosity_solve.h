@@ -1,0 +1,30 @@
+// The solve: gather over links, then push-pull through each element tree (Hanrahan et al. 1991),
+// Gauss-Seidel patch by patch, until the bound on the remaining error is below the tolerance.
+#pragma once
+
+#include <vector>
+
+#include "solver/effect_plan.h"
+#include "solver/element_tree.h"
+#include "solver/progress.h"
+#include "solver/refinement.h"
+#include "solver/settings.h"
+
+namespace penumbra {
+
+struct SolveResult {
+  std::vector<Rgb> radiosity;   // per element, by Element::index (inner elements: area-weighted mean)
+  int iterations = 0;
+  // Stopping rule (shared/reference-data.md): |B - B*| <= |dB| rho / (1 - rho) for a contraction of
+  // factor rho, the largest reflectance; this bound relative to max B is what `tol` limits.
+  double residual = 0;
+  bool converged = false;
+};
+
+// Numbers every element (Element::index) patch by patch in depth-first order; returns the count.
+std::size_t index_elements(Hierarchy& hierarchy);
+
+SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links, const EffectPlan& plan,
+                            const SolverSettings& settings, ProgressObserver* progress);
+
+}  // namespace penumbra

@@ -1,0 +1,286 @@
+#include "solver/refinement.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <tbb/parallel_for.h>
+
+#include "solver/errors.h"
+#include "solver/form_factor.h"
+#include "solver/sampling.h"
+
+namespace penumbra {
+namespace {
+
+constexpr int kMaxDepth = 24;           // below this an element is ~1e-7 of its patch's side
+constexpr int kWeightPoints = 16;       // receiver points for the penumbra weight
+constexpr int kWeightRaysPerPoint = 16; // rays from each point to each emitter
+
+double max_channel(const Rgb& c) { return std::max({c.r, c.g, c.b}); }
+
+bool in_front(const Patch& p, const Patch& of, double tolerance) {
+  for (int i = 0; i < p.corner_count; ++i)
+    if (glm::dot(p.corners[i] - of.corners[0], of.normal) > tolerance) return true;
+  return false;
+}
+
+// The part of the emitter in front of x's tangent plane, and x in front of the emitter, can light x.
+bool can_light(const Patch& emitter, const Vec3& x, const Vec3& n) {
+  if (glm::dot(x - emitter.corners[0], emitter.normal) <= 0) return false;
+  for (int i = 0; i < emitter.corner_count; ++i)
+    if (glm::dot(emitter.corners[i] - x, n) > 0) return true;
+  return false;
+}
+
+}  // namespace
+
+std::vector<std::pair<int, int>> initial_pairs(const Scene& scene) {
+  const double tolerance = 1e-9 * scene.size();
+  std::vector<std::pair<int, int>> pairs;
+  const int n = static_cast<int>(scene.patches.size());
+  for (int p = 0; p < n; ++p)
+    for (int q = p + 1; q < n; ++q) {
+      if (!EffectPlan::carries_light(scene, p, q) && !EffectPlan::carries_light(scene, q, p)) continue;
+      if (in_front(scene.patches[q], scene.patches[p], tolerance) &&
+          in_front(scene.patches[p], scene.patches[q], tolerance))
+        pairs.emplace_back(p, q);
+    }
+  return pairs;
+}
+
+struct Refiner::Verdicts {
+  OracleVerdict forward{0, 0};   // receiver <- source
+  OracleVerdict backward{0, 0};  // source <- receiver
+  bool forward_carries = false, backward_carries = false;
+  double visible_fraction = 1;
+  std::vector<Vec3> receiver_points, source_points;
+  double worst() const {
+    return std::max(forward_carries ? forward.bound : 0.0, backward_carries ? backward.bound : 0.0);
+  }
+};
+
+Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementOracle& oracle,
+                 const SolverSettings& settings, const VisibilityOracle* visibility,
+                 ProgressObserver* progress, RefinementBudget budget)
+    : hierarchy_(hierarchy),
+      scene_(hierarchy.scene()),
+      plan_(plan),
+      oracle_(oracle),
+      settings_(settings),
+      visibility_(visibility),
+      progress_(progress),
+      budget_(budget) {
+  double total_area = 0;
+  for (const Patch& p : scene_.patches) total_area += p.area;
+  min_area_ = settings.min_area > 0 ? settings.min_area : 1e-5 * total_area;
+  for (std::size_t i = 0; i < scene_.patches.size(); ++i)
+    if (scene_.material_of(scene_.patches[i]).is_emitter()) emitters_.push_back(static_cast<int>(i));
+  element_count_ = static_cast<std::size_t>(hierarchy.patch_count());
+}
+
+double Refiner::kernel(const Vec3& x, const Vec3& nx, const Vec3& y, const Vec3& ny) {
+  const Vec3 d = y - x;
+  const double r2 = glm::dot(d, d);
+  if (r2 <= 0) return 0;
+  const double cos_x = glm::dot(nx, d), cos_y = -glm::dot(ny, d);
+  if (cos_x <= 0 || cos_y <= 0) return 0;
+  return cos_x * cos_y / (M_PI * r2 * r2);
+}
+
+void Refiner::count_link() {
+  const std::size_t links = ++link_count_;
+  if (budget_.max_links && links > budget_.max_links) throw BudgetExceeded{};
+}
+
+void Refiner::count_split() {
+  const std::size_t elements = element_count_ += 4;
+  if (budget_.max_bytes &&
+      elements * (sizeof(Element) + 64) + link_count_.load() * sizeof(Link) > budget_.max_bytes)
+    throw BudgetExceeded{};
+}
+
+double Refiner::brightness_of(const Element& e) const {
+  if (element_brightness_ && e.index >= 0 && e.index < static_cast<int>(element_brightness_->size()))
+    return (*element_brightness_)[e.index];
+  return patch_brightness_.empty() ? 0.0 : patch_brightness_[e.patch];
+}
+
+// W-bar over the element (NOTES.md): W(x) = T Vx (1 - Vx) + 1, the maximum over emitters, bounded
+// over the element by its sampled maximum, or by 1 + T/4 where sampled Vx lie on both sides of 1/2.
+double Refiner::weight_bound(Element& e) {
+  if (!plan_.weight_penumbrae) return 1;
+  std::call_once(e.weight_once, [&] {
+    const Vec3 n = scene_.patches[e.patch].normal;
+    SampleRng rng(mix_seed(e.key, 0x5EED));
+    const auto points = stratified_unit_square(kWeightPoints, rng);
+    double bound = 1;
+    for (int emitter : emitters_) {
+      if (emitter == e.patch) continue;
+      const Patch& light = scene_.patches[emitter];
+      bool below_half = false, above_half = false;
+      for (const auto& [u, v] : points) {
+        const Vec3 x = e.point(u, v);
+        if (!can_light(light, x, n)) continue;
+        const auto targets_uv = stratified_unit_square(kWeightRaysPerPoint, rng);
+        Vec3 from[kWeightRaysPerPoint], to[kWeightRaysPerPoint];
+        bool visible[kWeightRaysPerPoint];
+        for (int k = 0; k < kWeightRaysPerPoint; ++k) {
+          from[k] = x;
+          const auto [a, b] = targets_uv[k];
+          to[k] = polygon_point(light.corners, light.corner_count, a, b);
+        }
+        visibility_->visible(from, n, to, light.normal, kWeightRaysPerPoint, visible);
+        rays_ += kWeightRaysPerPoint;
+        const double vx = std::count(visible, visible + kWeightRaysPerPoint, true) /
+                          static_cast<double>(kWeightRaysPerPoint);
+        bound = std::max(bound, settings_.T * vx * (1 - vx) + 1);
+        (vx < 0.5 ? below_half : above_half) = true;
+      }
+      if (below_half && above_half) bound = std::max(bound, 1 + settings_.T / 4);
+    }
+    e.weight_bound = bound;
+  });
+  return e.weight_bound;
+}
+
+Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
+  const int n = settings_.samples;
+  const Patch& pr = scene_.patches[r.patch];
+  const Patch& ps = scene_.patches[s.patch];
+  SampleRng rng(mix_seed(std::min(r.key, s.key), std::max(r.key, s.key)));
+  const auto ruv = stratified_unit_square(n, rng);
+  const auto suv = stratified_unit_square(n, rng);
+  Verdicts v;
+  v.receiver_points.resize(n);
+  v.source_points.resize(n);
+  for (int i = 0; i < n; ++i) {
+    v.receiver_points[i] = r.point(ruv[i].first, ruv[i].second);
+    v.source_points[i] = s.point(suv[i].first, suv[i].second);
+  }
+  std::vector<char> visible(n, 1);
+  if (visibility_) {
+    for (int start = 0; start < n; start += 16) {
+      const int count = std::min(16, n - start);
+      bool batch[16];
+      visibility_->visible(&v.receiver_points[start], pr.normal, &v.source_points[start], ps.normal, count, batch);
+      for (int i = 0; i < count; ++i) visible[start + i] = batch[i];
+    }
+    rays_ += n;
+  }
+  double k_max = 0, k_min = HUGE_VAL, k_sum = 0;
+  int seen = 0;
+  for (int i = 0; i < n; ++i) {
+    const double k = visible[i] ? kernel(v.receiver_points[i], pr.normal, v.source_points[i], ps.normal) : 0.0;
+    k_max = std::max(k_max, k);
+    k_min = std::min(k_min, k);
+    k_sum += k;
+    seen += visible[i];
+  }
+  if (settings_.lower_bound == LowerBound::zero) k_min = 0;
+  v.visible_fraction = static_cast<double>(seen) / n;
+  KernelBounds bounds;
+  bounds.k_max = k_max;
+  bounds.k_min = k_min;
+  bounds.k_mean = k_sum / n;
+  v.forward_carries = EffectPlan::carries_light(scene_, r.patch, s.patch);
+  v.backward_carries = EffectPlan::carries_light(scene_, s.patch, r.patch);
+  if (v.forward_carries) {
+    bounds.source_area = s.area;
+    bounds.receiver_weight = oracle_.weighted() ? weight_bound(r) : 1;
+    bounds.source_brightness = brightness_of(s);
+    bounds.receiver_reflectance = max_channel(scene_.material_of(pr).reflectance);
+    v.forward = oracle_.judge(bounds);
+  }
+  if (v.backward_carries) {
+    bounds.source_area = r.area;
+    bounds.receiver_weight = oracle_.weighted() ? weight_bound(s) : 1;
+    bounds.source_brightness = brightness_of(r);
+    bounds.receiver_reflectance = max_channel(scene_.material_of(ps).reflectance);
+    v.backward = oracle_.judge(bounds);
+  }
+  return v;
+}
+
+void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, int depth) {
+  Verdicts v = evaluate(r, s);
+  const bool r_splittable = r.area > min_area_ && r.depth < kMaxDepth;
+  const bool s_splittable = s.area > min_area_ && s.depth < kMaxDepth;
+  if (v.worst() > settings_.eps && (r_splittable || s_splittable)) {
+    Element& larger = (r_splittable && (!s_splittable || r.area >= s.area)) ? r : s;
+    if (larger.is_leaf()) count_split();
+    larger.split();
+    for (auto& child : larger.children) {
+      if (&larger == &r)
+        refine(*child, s, out, depth + 1);
+      else
+        refine(r, *child, out, depth + 1);
+    }
+    return;
+  }
+  double forward = v.forward_carries ? v.forward.form_factor : 0.0;
+  double backward = v.backward_carries ? v.backward.form_factor : 0.0;
+  if (v.worst() > settings_.eps) {
+    // The kernel is singular here (elements touch, or nearly): point samples cannot bound it, so
+    // transport the exact unoccluded point-to-polygon form factor averaged over the samples instead.
+    const Patch& pr = scene_.patches[r.patch];
+    const Patch& ps = scene_.patches[s.patch];
+    const auto r_polygon = r.polygon(), s_polygon = s.polygon();
+    double f_rs = 0, f_sr = 0;
+    for (const Vec3& x : v.receiver_points) f_rs += point_to_polygon_form_factor(x, pr.normal, s_polygon);
+    for (const Vec3& y : v.source_points) f_sr += point_to_polygon_form_factor(y, ps.normal, r_polygon);
+    const double n = static_cast<double>(v.receiver_points.size());
+    if (v.forward_carries) forward = v.visible_fraction * f_rs / n;
+    if (v.backward_carries) backward = v.visible_fraction * f_sr / n;
+  }
+  if (forward <= 0 && backward <= 0) return;
+  count_link();
+  out.push_back({&r, &s, std::clamp(forward, 0.0, 1.0), std::clamp(backward, 0.0, 1.0)});
+}
+
+std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightness) {
+  patch_brightness_ = patch_brightness;
+  element_brightness_ = nullptr;
+  const auto pairs = initial_pairs(scene_);
+  std::vector<std::vector<Link>> per_pair(pairs.size());
+  std::atomic<std::size_t> done{0};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pairs.size(), 1), [&](const auto& range) {
+    enable_flush_to_zero();
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      if (progress_ && progress_->cancelled()) throw Interrupted();
+      refine(hierarchy_.root(pairs[i].first), hierarchy_.root(pairs[i].second), per_pair[i], 0);
+      const std::size_t finished = ++done;
+      if (progress_ && (finished % 64 == 0 || finished == pairs.size()))
+        progress_->update("refine", static_cast<double>(finished), static_cast<double>(pairs.size()));
+    }
+  });
+  std::size_t total = 0;
+  for (const auto& links : per_pair) total += links.size();
+  std::vector<Link> links;
+  links.reserve(total);
+  for (auto& batch : per_pair) links.insert(links.end(), batch.begin(), batch.end());
+  return links;
+}
+
+bool Refiner::refine_again(std::vector<Link>& links, const std::vector<double>& element_brightness) {
+  element_brightness_ = &element_brightness;
+  std::vector<std::vector<Link>> per_link(links.size());
+  std::atomic<bool> split{false};
+  link_count_ = 0;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, links.size(), 64), [&](const auto& range) {
+    enable_flush_to_zero();
+    for (std::size_t i = range.begin(); i != range.end(); ++i) {
+      if (progress_ && progress_->cancelled()) throw Interrupted();
+      refine(*links[i].receiver, *links[i].source, per_link[i], 0);
+      if (per_link[i].size() != 1 || per_link[i][0].receiver != links[i].receiver ||
+          per_link[i][0].source != links[i].source)
+        split = true;
+    }
+  });
+  std::vector<Link> refined;
+  for (auto& batch : per_link) refined.insert(refined.end(), batch.begin(), batch.end());
+  links.swap(refined);
+  element_brightness_ = nullptr;
+  return split.load();
+}
+
+}  // namespace penumbra

@@ -1,0 +1,83 @@
+// Hierarchical refinement (Hanrahan et al. 1991) driven by a RefinementOracle: starting from every
+// pair of patches that face each other and can pass light on, a link is accepted when the oracle's
+// bound is <= Feps, else the larger element is split and refinement recurses. Links are two-way: one
+// element pair carries light in each direction that the materials allow.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include "solver/effect_plan.h"
+#include "solver/element_tree.h"
+#include "solver/progress.h"
+#include "solver/refinement_oracle.h"
+#include "solver/settings.h"
+#include "solver/visibility.h"
+
+namespace penumbra {
+
+struct Link {
+  Element* receiver;
+  Element* source;
+  double form_factor;          // F(receiver <- source), 0 where that direction carries no light
+  double reverse_form_factor;  // F(source <- receiver), likewise
+};
+
+// Thrown inside refinement when the link or memory budget is exceeded; the caller coarsens.
+struct BudgetExceeded {};
+
+struct RefinementBudget {
+  std::size_t max_links = 0;     // 0 = unlimited
+  std::size_t max_bytes = 0;     // 0 = unlimited
+};
+
+class Refiner {
+ public:
+  // brightness: per patch, the largest channel of its current radiosity relative to the brightest
+  // emitter (only the BF oracle reads it). visibility may be null when the plan traces no rays.
+  Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementOracle& oracle,
+          const SolverSettings& settings, const VisibilityOracle* visibility, ProgressObserver* progress,
+          RefinementBudget budget = {});
+
+  // Links from every facing pair of patches, in a fixed order.
+  std::vector<Link> refine_all(const std::vector<double>& patch_brightness);
+  // Refines existing links again with new brightness (BF); returns whether any link was split.
+  bool refine_again(std::vector<Link>& links, const std::vector<double>& element_brightness);
+
+  std::uint64_t rays() const { return rays_.load(); }
+  double min_area() const { return min_area_; }
+
+  // Kernel k(x,y) = cos(theta_x) cos(theta_y) / (pi r^2), without visibility; 0 behind either surface.
+  static double kernel(const Vec3& x, const Vec3& nx, const Vec3& y, const Vec3& ny);
+
+ private:
+  struct Verdicts;
+  void refine(Element& r, Element& s, std::vector<Link>& out, int depth);
+  Verdicts evaluate(Element& r, Element& s);
+  double weight_bound(Element& e);
+  double brightness_of(const Element& e) const;
+  void count_link();
+  void count_split();
+
+  Hierarchy& hierarchy_;
+  const Scene& scene_;
+  const EffectPlan& plan_;
+  const RefinementOracle& oracle_;
+  const SolverSettings& settings_;
+  const VisibilityOracle* visibility_;
+  ProgressObserver* progress_;
+  RefinementBudget budget_;
+  double min_area_;
+  std::vector<int> emitters_;
+  std::vector<double> patch_brightness_;
+  const std::vector<double>* element_brightness_ = nullptr;
+  std::atomic<std::uint64_t> rays_{0};
+  std::atomic<std::size_t> link_count_{0};
+  std::atomic<std::size_t> element_count_{0};
+};
+
+// Patch pairs that face each other and between which light can pass, p < q, in a fixed order.
+std::vector<std::pair<int, int>> initial_pairs(const Scene& scene);
+
+}  // namespace penumbra

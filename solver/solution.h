@@ -1,0 +1,54 @@
+// What the solver hands on: the leaves of every element tree with their radiosity, a conforming
+// (crack-free) triangulation of them with smooth vertex radiosity, and the run's statistics.
+// Exporters read this and nothing else of the solver.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "solver/reconstruction.h"
+#include "solver/scene.h"
+
+namespace penumbra {
+
+// One leaf element: a piece of a patch over which radiosity is constant in the solve.
+struct Leaf {
+  int patch = 0;
+  int corner_count = 3;
+  std::array<Vec3, 4> corners{};  // counter-clockwise seen from the front, like the patch
+  double area = 0.0;
+  Rgb radiosity{0.0};
+};
+
+struct PhaseSeconds {
+  double load = 0, plan = 0, refine = 0, solve = 0, total = 0;
+};
+
+struct SolveStats {
+  std::string oracle;
+  double eps = 0, T = 0;
+  int samples = 0;
+  std::string lower_bound;
+  std::size_t patches = 0, elements = 0, leaves = 0, links = 0;
+  std::uint64_t rays = 0;
+  int iterations = 0;
+  double residual = 0;          // bound on the relative error left by stopping: |dB|*rho/(1-rho)/|B|
+  PhaseSeconds seconds;
+  std::vector<std::string> warnings;
+};
+
+struct Solution {
+  const Scene* scene = nullptr;
+  std::vector<Leaf> leaves;                       // grouped by patch, in patch order
+  std::vector<std::size_t> patch_leaf_begin;      // leaves of patch p: [begin[p], begin[p+1])
+  ConformingMesh mesh;                            // built from the leaves by build_conforming_mesh
+  SolveStats stats;
+
+  // Area-weighted mean radiosity of one object's leaves, and its area.
+  Rgb object_mean_radiosity(int object, double* area = nullptr) const;
+};
+
+}  // namespace penumbra

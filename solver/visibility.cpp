@@ -1,0 +1,117 @@
+#include "solver/visibility.h"
+
+#include <embree3/rtcore.h>
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "solver/errors.h"
+
+namespace penumbra {
+namespace {
+
+// Embree reports errors through this callback from inside its calls; check_device throws afterwards,
+// since an exception must not unwind through Embree's C frames.
+thread_local std::string last_embree_message;
+
+void record_embree_error(void*, RTCError, const char* message) {
+  last_embree_message = message ? message : "unknown error";
+}
+
+void check_device(RTCDevice device, const char* what) {
+  if (rtcGetDeviceError(device) != RTC_ERROR_NONE)
+    throw Error(fmt::format("Embree failed to {}: {}", what, last_embree_message));
+}
+
+}  // namespace
+
+void enable_flush_to_zero() {
+  _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+  _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+}
+
+VisibilityOracle::VisibilityOracle(const Scene& scene) : offset_(1e-5 * scene.size()) {
+  device_ = rtcNewDevice("threads=1");
+  if (!device_) throw Error("Embree: cannot create a device");
+  rtcSetDeviceErrorFunction(device_, record_embree_error, nullptr);
+  scene_ = rtcNewScene(device_);
+  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+  std::size_t triangle_count = 0;
+  for (const Patch& p : scene.patches) triangle_count += p.corner_count - 2;
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * triangle_count));
+  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), triangle_count));
+  check_device(device_, "allocate geometry");
+  std::size_t t = 0;
+  for (const Patch& p : scene.patches) {
+    for (int i = 1; i + 1 < p.corner_count; ++i, ++t) {
+      const Vec3 corners[3] = {p.corners[0], p.corners[i], p.corners[i + 1]};
+      for (int j = 0; j < 3; ++j) {
+        for (int a = 0; a < 3; ++a) vertices[9 * t + 3 * j + a] = static_cast<float>(corners[j][a]);
+        indices[3 * t + j] = static_cast<unsigned>(3 * t + j);
+      }
+    }
+  }
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometry(scene_, geometry);
+  rtcReleaseGeometry(geometry);
+  rtcCommitScene(scene_);
+  check_device(device_, "build the scene");
+}
+
+VisibilityOracle::~VisibilityOracle() {
+  if (scene_) rtcReleaseScene(scene_);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+void VisibilityOracle::visible(const Vec3* from, const Vec3& from_normal, const Vec3* to,
+                               const Vec3& to_normal, int count, bool* visible) const {
+  alignas(64) RTCRay16 rays;
+  alignas(64) int valid[16];
+  for (int i = 0; i < 16; ++i) {
+    valid[i] = i < count ? -1 : 0;
+    if (i >= count) {
+      rays.org_x[i] = rays.org_y[i] = rays.org_z[i] = 0;
+      rays.dir_x[i] = rays.dir_y[i] = 0;
+      rays.dir_z[i] = 1;
+      rays.tnear[i] = 0;
+      rays.tfar[i] = 0;
+      rays.time[i] = 0;
+      rays.mask[i] = rays.id[i] = rays.flags[i] = 0;
+      continue;
+    }
+    const Vec3 origin = from[i] + offset_ * from_normal;
+    const Vec3 target = to[i] + offset_ * to_normal;
+    const Vec3 direction = target - origin;
+    const double length = glm::length(direction);
+    rays.org_x[i] = static_cast<float>(origin.x);
+    rays.org_y[i] = static_cast<float>(origin.y);
+    rays.org_z[i] = static_cast<float>(origin.z);
+    rays.dir_x[i] = static_cast<float>(direction.x);
+    rays.dir_y[i] = static_cast<float>(direction.y);
+    rays.dir_z[i] = static_cast<float>(direction.z);
+    // The direction spans the segment, so t runs 0..1; stop short of both ends by the offset.
+    const double margin = length > 0 ? offset_ / length : 0.5;
+    rays.tnear[i] = static_cast<float>(std::min(margin, 0.5));
+    rays.tfar[i] = static_cast<float>(std::max(1 - margin, 0.5));
+    rays.time[i] = 0;
+    rays.mask[i] = 0xFFFFFFFFu;
+    rays.id[i] = static_cast<unsigned>(i);
+    rays.flags[i] = 0;
+  }
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcOccluded16(valid, scene_, &context, &rays);
+  for (int i = 0; i < count; ++i) visible[i] = rays.tfar[i] >= 0;
+  rays_.fetch_add(static_cast<std::uint64_t>(count), std::memory_order_relaxed);
+}
+
+}  // namespace penumbra

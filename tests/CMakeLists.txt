@@ -1,0 +1,26 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Every tests/**/NAME_test.cpp is one GoogleTest executable; tests read examples/ and tests/data/
+# through PENUMBRA_SOURCE_DIR and run the built command line through PENUMBRA_CLI.
+file(GLOB_RECURSE PENUMBRA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+foreach(test_source ${PENUMBRA_TEST_SOURCES})
+  get_filename_component(test_name ${test_source} NAME_WE)
+  add_executable(${test_name} ${test_source})
+  target_link_libraries(${test_name} PRIVATE penumbra_study GTest::gtest_main OpenImageIO::OpenImageIO)
+  target_compile_definitions(${test_name} PRIVATE
+    PENUMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    PENUMBRA_CLI="$<TARGET_FILE:penumbra>")
+  add_dependencies(${test_name} penumbra)
+  gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endforeach()
+
+# Every tests/**/NAME_test.py runs with Debian's python3 (numpy, matplotlib, OpenImageIO) and exits
+# non-zero on failure; it finds the command line and the sources through the environment.
+file(GLOB_RECURSE PENUMBRA_PY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.py)
+foreach(test_script ${PENUMBRA_PY_TESTS})
+  get_filename_component(test_name ${test_script} NAME_WE)
+  add_test(NAME ${test_name} COMMAND /usr/bin/python3 ${test_script})
+  set_tests_properties(${test_name} PROPERTIES TIMEOUT 900 ENVIRONMENT
+    "PENUMBRA_CLI=$<TARGET_FILE:penumbra>;PENUMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endforeach()
