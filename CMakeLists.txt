@@ -12,6 +12,11 @@ option(PENUMBRA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(PENUMBRA_FUZZ "Build the libFuzzer target (needs clang)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(PENUMBRA_FUZZ)
+  # Coverage for libFuzzer in every library; only the fuzzer target links the fuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(PENUMBRA_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
@@ -50,7 +55,13 @@ add_executable(penumbra ${PENUMBRA_CLI_SOURCES})
 target_link_libraries(penumbra PRIVATE penumbra_study CLI11::CLI11 TBB::tbb)
 target_compile_definitions(penumbra PRIVATE PENUMBRA_VERSION="${PROJECT_VERSION}")
 
-if(PROJECT_IS_TOP_LEVEL)
+if(PENUMBRA_FUZZ)
+  add_executable(scene_fuzzer tests/fuzz/scene_fuzzer.cpp)
+  target_link_options(scene_fuzzer PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(scene_fuzzer PRIVATE penumbra_solver)
+endif()
+
+if(PROJECT_IS_TOP_LEVEL AND NOT PENUMBRA_FUZZ)
   include(CTest)
   if(BUILD_TESTING)
     add_subdirectory(tests)

@@ -79,6 +79,13 @@ bool triangles_overlap(const Triangle2& a, const Triangle2& b, double tolerance)
   return !separated_by_edges_of(a, b, tolerance) && !separated_by_edges_of(b, a, tolerance);
 }
 
+// The cell of a coordinate along a row of `count` cells, clamped before converting so that far or
+// non-finite points stay defined.
+int cell_index(double value, double low, double size, int count) {
+  const double cell = (value - low) / size;
+  return cell >= 0 ? static_cast<int>(std::min(cell, count - 1.0)) : 0;
+}
+
 struct Box2 {
   Vec2 min{std::numeric_limits<double>::infinity()};
   Vec2 max{-std::numeric_limits<double>::infinity()};
@@ -108,9 +115,7 @@ bool any_overlap(const std::vector<Triangle2>& triangles, double tolerance) {
   }
   const int side = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(triangles.size()))), 1, 512);
   const Vec2 extent = glm::max(all.max - all.min, Vec2(1e-300));
-  auto cell_of = [&](double value, double low, double size) {
-    return std::clamp(static_cast<int>((value - low) / size * side), 0, side - 1);
-  };
+  auto cell_of = [&](double value, double low, double size) { return cell_index(value, low, size / side, side); };
   struct CellRange {
     int x0, y0, x1, y1;
   };
@@ -251,27 +256,22 @@ void orient_chart(const Scene& scene, Chart& chart) {
   chart.max = box.max;
 }
 
-// A key per corner for finding shared edges: the input vertex id, or (negative) the position
-// quantised to the scene's weld tolerance when the face has no ids.
+// A key per corner for finding shared edges: its position quantised to the scene's weld tolerance,
+// so that corners sharing an input vertex id meet, and so do corners of faces without ids.
 class CornerKeys {
  public:
   explicit CornerKeys(const Scene& scene) : quantum_(std::max(scene.size(), 1e-300) * 1e-9) {}
 
   std::int64_t key(const Patch& patch, int corner) {
-    if (patch.vertex_ids[corner] >= 0) return patch.vertex_ids[corner];
     const Vec3 q = glm::round(patch.corners[corner] / quantum_);
     const auto position = std::make_tuple(static_cast<std::int64_t>(q.x), static_cast<std::int64_t>(q.y),
                                           static_cast<std::int64_t>(q.z));
-    const auto found = position_keys_.find(position);
-    if (found != position_keys_.end()) return found->second;
-    const std::int64_t key = -1 - static_cast<std::int64_t>(position_keys_.size());
-    position_keys_.emplace(position, key);
-    return key;
+    return keys_.emplace(position, static_cast<std::int64_t>(keys_.size())).first->second;
   }
 
  private:
   double quantum_;
-  std::map<std::tuple<std::int64_t, std::int64_t, std::int64_t>, std::int64_t> position_keys_;
+  std::map<std::tuple<std::int64_t, std::int64_t, std::int64_t>, std::int64_t> keys_;
 };
 
 // Triangles of a chart in a hash grid, to refuse faces whose projection would fold over faces
@@ -307,7 +307,9 @@ class ChartCoverage {
     const auto x1 = static_cast<std::int64_t>(std::floor(box.max.x / cell_size_));
     const auto y1 = static_cast<std::int64_t>(std::floor(box.max.y / cell_size_));
     for (std::int64_t y = y0; y <= y1; ++y) {
-      for (std::int64_t x = x0; x <= x1; ++x) visit((y << 32) ^ (x & 0xffffffff));
+      for (std::int64_t x = x0; x <= x1; ++x) {
+        visit(static_cast<std::int64_t>((static_cast<std::uint64_t>(y) << 32) ^ static_cast<std::uint32_t>(x)));
+      }
     }
   }
 
@@ -495,7 +497,9 @@ void generate_atlas(const Scene& scene, const std::vector<int>& patches, const L
       widest = std::max(widest, size.x);
       rectangle_area += static_cast<double>(size.x) * size.y;
     }
-    packing = pack_charts(charts, density, gutter, std::max(widest, static_cast<int>(std::ceil(std::sqrt(rectangle_area)))));
+    // Shelves about as wide as a square holding every rectangle.
+    const int shelf_width = std::max(widest, static_cast<int>(std::ceil(std::sqrt(rectangle_area))));
+    packing = pack_charts(charts, density, gutter, shelf_width);
   } else {
     int side = options.resolution;
     while ((density = fitting_density(charts, gutter, side)) == 0 && side < kMaxLightmapSide) {
@@ -536,6 +540,106 @@ void generate_atlas(const Scene& scene, const std::vector<int>& patches, const L
 }
 
 // ---- Rendering the lightmap of one object ----
+
+// The reconstruction on the patches of one object, as radiosity_at gives it, with each patch's
+// conforming triangles binned in a grid over its plane: radiosity_at tries a patch's triangles one
+// by one, and a refined patch has thousands. Points in no triangle go to radiosity_at itself.
+class PatchReconstruction {
+ public:
+  PatchReconstruction(const ConformingMesh& mesh, const Scene& scene, const std::vector<int>& patches)
+      : mesh_(mesh) {
+    for (int p : patches) {
+      if (static_cast<std::size_t>(p) + 1 >= mesh.patch_triangle_begin.size()) continue;
+      const std::size_t begin = mesh.patch_triangle_begin[p], end = mesh.patch_triangle_begin[p + 1];
+      if (end - begin < kTrianglesWorthAGrid) continue;
+      grids_.emplace(p, build_grid(scene.patches[p], begin, end));
+    }
+  }
+
+  Rgb at(int patch, const Vec3& point) const {
+    const auto found = grids_.find(patch);
+    if (found == grids_.end()) return radiosity_at(mesh_, patch, point);
+    const Grid& grid = found->second;
+    const Vec2 q = grid.project(point);
+    const int x = cell_index(q.x, grid.min.x, grid.cell.x, grid.side);
+    const int y = cell_index(q.y, grid.min.y, grid.cell.y, grid.side);
+    const std::size_t cell = static_cast<std::size_t>(y) * grid.side + x;
+    for (std::size_t k = grid.begin[cell]; k < grid.begin[cell + 1]; ++k) {
+      const std::array<int, 3>& triangle = mesh_.triangles[grid.triangles[k]];
+      const Triangle2 flat{grid.project(mesh_.positions[triangle[0]]), grid.project(mesh_.positions[triangle[1]]),
+                           grid.project(mesh_.positions[triangle[2]])};
+      const double area = cross2(flat[1] - flat[0], flat[2] - flat[0]);
+      const double w1 = cross2(q - flat[0], flat[2] - flat[0]) / area;
+      const double w2 = cross2(flat[1] - flat[0], q - flat[0]) / area;
+      const double w0 = 1 - w1 - w2;
+      if (w0 >= -1e-12 && w1 >= -1e-12 && w2 >= -1e-12) {
+        return w0 * mesh_.radiosity[triangle[0]] + w1 * mesh_.radiosity[triangle[1]] +
+               w2 * mesh_.radiosity[triangle[2]];
+      }
+    }
+    return radiosity_at(mesh_, patch, point);
+  }
+
+ private:
+  static constexpr std::size_t kTrianglesWorthAGrid = 16;
+
+  struct Grid {
+    Vec3 origin{0.0}, tangent{0.0}, bitangent{0.0};
+    Vec2 min{0.0}, cell{1.0};
+    int side = 1;
+    std::vector<std::size_t> begin;  // triangles of cell i: triangles[begin[i], begin[i+1])
+    std::vector<int> triangles;
+    Vec2 project(const Vec3& p) const { return {glm::dot(p - origin, tangent), glm::dot(p - origin, bitangent)}; }
+  };
+
+  Grid build_grid(const Patch& patch, std::size_t begin, std::size_t end) const {
+    Grid grid;
+    grid.origin = patch.corners[0];
+    std::tie(grid.tangent, grid.bitangent) = plane_basis(patch.normal);
+    std::vector<Box2> boxes;
+    Box2 all;
+    for (std::size_t t = begin; t < end; ++t) {
+      Box2 box;
+      for (int corner : mesh_.triangles[t]) box.add(grid.project(mesh_.positions[corner]));
+      all.add(box.min);
+      all.add(box.max);
+      boxes.push_back(box);
+    }
+    grid.side = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(end - begin))), 1, 256);
+    grid.min = all.min;
+    grid.cell = glm::max((all.max - all.min) / double(grid.side), Vec2(1e-300));
+    auto cell_range = [&](const Box2& box) {
+      return std::array<int, 4>{cell_index(box.min.x, grid.min.x, grid.cell.x, grid.side),
+                                cell_index(box.min.y, grid.min.y, grid.cell.y, grid.side),
+                                cell_index(box.max.x, grid.min.x, grid.cell.x, grid.side),
+                                cell_index(box.max.y, grid.min.y, grid.cell.y, grid.side)};
+    };
+    const std::size_t cells = static_cast<std::size_t>(grid.side) * grid.side;
+    grid.begin.assign(cells + 1, 0);
+    for (const Box2& box : boxes) {
+      const std::array<int, 4> r = cell_range(box);
+      for (int y = r[1]; y <= r[3]; ++y) {
+        for (int x = r[0]; x <= r[2]; ++x) ++grid.begin[static_cast<std::size_t>(y) * grid.side + x + 1];
+      }
+    }
+    std::partial_sum(grid.begin.begin(), grid.begin.end(), grid.begin.begin());
+    grid.triangles.resize(grid.begin.back());
+    std::vector<std::size_t> cursor(grid.begin.begin(), grid.begin.end() - 1);
+    for (std::size_t t = begin; t < end; ++t) {
+      const std::array<int, 4> r = cell_range(boxes[t - begin]);
+      for (int y = r[1]; y <= r[3]; ++y) {
+        for (int x = r[0]; x <= r[2]; ++x) {
+          grid.triangles[cursor[static_cast<std::size_t>(y) * grid.side + x]++] = static_cast<int>(t);
+        }
+      }
+    }
+    return grid;
+  }
+
+  const ConformingMesh& mesh_;
+  std::unordered_map<int, Grid> grids_;
+};
+
 
 struct TexelTriangle {
   int patch;
@@ -620,6 +724,8 @@ LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas
     }
   }
 
+  const PatchReconstruction reconstruction(solution.mesh, scene, object_patches(scene, lightmap.object));
+
   // Each sample of the texel's square is read where it lies on a triangle, or at the nearest
   // point of the triangles that touch the texel when it lies outside them all.
   auto sample = [&](std::size_t texel, const Vec2& point) {
@@ -647,7 +753,7 @@ LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas
     const Vec3 w = glm::clamp(barycentric(nearest->texel, nearest_point), 0.0, 1.0);
     const Vec3 surface_point = (w.x * nearest->surface[0] + w.y * nearest->surface[1] + w.z * nearest->surface[2]) /
                                (w.x + w.y + w.z);
-    return radiosity_at(solution.mesh, nearest->patch, surface_point);
+    return reconstruction.at(nearest->patch, surface_point);
   };
 
   LightmapImage result;

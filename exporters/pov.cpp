@@ -20,7 +20,8 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegrees = kPi / 180.0;
 
 // POV-Ray is left-handed with y up: mirroring z keeps what the camera sees, left stays left.
-Vec3 to_pov(const Vec3& p) { return {p.x, p.y, -p.z}; }
+// Adding 0 turns -0 into 0, so that the file reads cleanly.
+Vec3 to_pov(const Vec3& p) { return {p.x, p.y, -p.z + 0.0}; }
 
 std::string pov_vector(const Vec3& v) { return fmt::format("<{:.9g},{:.9g},{:.9g}>", v.x, v.y, v.z); }
 

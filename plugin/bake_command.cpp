@@ -97,7 +97,6 @@ int run_bake(const BakeOptions& o) {
   std::vector<ProbePoint> probes;
   if (!o.probe.empty()) probes = read_probe_points(o.probe);
 
-  progress.update("load", 0, 1);
   Scene scene = load_obj(o.scene);
   const double load_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   progress.update("load", 1, 1);

@@ -1,6 +1,9 @@
 #include "solver/effect_plan.h"
 
 #include <algorithm>
+#include <cmath>
+#include <map>
+#include <tuple>
 
 namespace penumbra {
 namespace {
@@ -19,6 +22,25 @@ bool inside_convex_hull(const Scene& scene) {
       for (int i = 0; i < q.corner_count; ++i)
         if (glm::dot(q.corners[i] - p.corners[0], p.normal) < -tolerance) return false;
   return true;
+}
+
+// Closed: every directed edge a->b of a patch is matched by exactly one b->a of another patch, and
+// none is used twice (positions compared after rounding relative to the scene's size).
+bool closes_on_itself(const Scene& scene) {
+  using Key = std::tuple<long long, long long, long long>;
+  const double unit = 1e-7 * scene.size();
+  const auto key = [&](const Vec3& p) {
+    return Key{std::llround(p.x / unit), std::llround(p.y / unit), std::llround(p.z / unit)};
+  };
+  std::map<std::pair<Key, Key>, int> directed;
+  for (const Patch& p : scene.patches)
+    for (int i = 0; i < p.corner_count; ++i)
+      ++directed[{key(p.corners[i]), key(p.corners[(i + 1) % p.corner_count])}];
+  for (const auto& [edge, count] : directed) {
+    const auto reverse = directed.find({edge.second, edge.first});
+    if (count != 1 || reverse == directed.end() || reverse->second != 1) return false;
+  }
+  return !directed.empty();
 }
 
 }  // namespace
@@ -43,6 +65,10 @@ EffectPlan plan_effects(const Scene& scene, bool oracle_is_weighted) {
     return is_grey(m.reflectance) && is_grey(m.emission);
   });
   plan.channels = grey ? 1 : 3;
+  plan.closed_environment = closes_on_itself(scene);
+  plan.notes.push_back(plan.closed_environment
+                           ? "environment: closed (each receiver's form factors rescaled to sum to 1)"
+                           : "environment: open (each receiver's form factors capped at a sum of 1)");
   plan.notes.push_back(grey ? "channels: 1 (every reflectance and emission is grey)" : "channels: 3 (RGB)");
   return plan;
 }

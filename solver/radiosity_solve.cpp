@@ -19,9 +19,22 @@ struct FlatHierarchy {
   std::vector<std::size_t> patch_begin;           // elements of patch p: [patch_begin[p], patch_begin[p+1])
   std::vector<std::size_t> incoming_begin;        // links into element e: [incoming_begin[e], ...[e+1])
   std::vector<Incoming> incoming;
+  std::vector<double> leaf_scale;                 // per element: the correction of its form factor sum
 };
 
-FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links) {
+// A leaf gathers through its own links and its ancestors'; their form factors sum to S. In a closed
+// environment S is 1 exactly, elsewhere at most 1: sampling errors are corrected to that.
+void set_leaf_scales(FlatHierarchy& flat, const Element& e, double parent_sum, bool closed) {
+  double sum = parent_sum;
+  for (std::size_t i = flat.incoming_begin[e.index]; i < flat.incoming_begin[e.index + 1]; ++i) sum += flat.incoming[i].form_factor;
+  if (e.is_leaf()) {
+    flat.leaf_scale[e.index] = sum > 0 && (closed || sum > 1) ? 1 / sum : 1;
+    return;
+  }
+  for (const auto& child : e.children) set_leaf_scales(flat, *child, sum, closed);
+}
+
+FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links, bool closed) {
   FlatHierarchy flat;
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
     flat.patch_begin.push_back(flat.elements.size());
@@ -41,6 +54,8 @@ FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links
     if (l.form_factor > 0) flat.incoming[fill[l.receiver->index]++] = {l.source->index, l.form_factor};
     if (l.reverse_form_factor > 0) flat.incoming[fill[l.source->index]++] = {l.receiver->index, l.reverse_form_factor};
   }
+  flat.leaf_scale.assign(flat.elements.size(), 1.0);
+  for (int p = 0; p < hierarchy.patch_count(); ++p) set_leaf_scales(flat, hierarchy.root(p), 0.0, closed);
   return flat;
 }
 
@@ -81,7 +96,7 @@ class GaussSeidelSweeper {
     const Rgb down = from_above + gathered_[e.index];
     Rgb result(0.0);
     if (e.is_leaf()) {
-      result = emission + down;
+      result = emission + flat_.leaf_scale[e.index] * down;
       for (int c = 0; c < channels_; ++c) change = std::max(change, std::abs(result[c] - radiosity_[e.index][c]));
     } else {
       for (const auto& child : e.children) result += (child->area / e.area) * push_pull(*child, down, emission, change);
@@ -109,7 +124,7 @@ SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links
                             const SolverSettings& settings, ProgressObserver* progress) {
   const Scene& scene = hierarchy.scene();
   index_elements(hierarchy);
-  const FlatHierarchy flat = flatten(hierarchy, links);
+  const FlatHierarchy flat = flatten(hierarchy, links, plan.closed_environment);
   double rho = 0;
   for (const Material& m : scene.materials)
     for (int c = 0; c < plan.channels; ++c) rho = std::max(rho, m.reflectance[c]);

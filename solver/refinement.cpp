@@ -32,6 +32,70 @@ bool can_light(const Patch& emitter, const Vec3& x, const Vec3& n) {
   return false;
 }
 
+double segment_distance(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1) {
+  // Closest points of two segments, clamped (Ericson, Real-Time Collision Detection 5.1.9).
+  const Vec3 d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const double a = glm::dot(d1, d1), e = glm::dot(d2, d2), f = glm::dot(d2, r);
+  double s = 0, t = 0;
+  if (a <= 0 && e <= 0) return glm::length(r);
+  if (a <= 0) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = glm::dot(d1, r);
+    if (e <= 0) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = glm::dot(d1, d2), denom = a * e - b * b;
+      s = denom > 0 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return glm::length((p0 + s * d1) - (q0 + t * d2));
+}
+
+// Whether segment p0-p1 meets the convex polygon (crossing its plane inside it, or a corner touching it).
+bool segment_meets_polygon(const Vec3& p0, const Vec3& p1, const Element& polygon, const Vec3& normal, double tolerance) {
+  const double h0 = glm::dot(p0 - polygon.corners[0], normal), h1 = glm::dot(p1 - polygon.corners[0], normal);
+  if ((h0 > tolerance && h1 > tolerance) || (h0 < -tolerance && h1 < -tolerance)) return false;
+  const double t = std::abs(h0 - h1) > 0 ? std::clamp(h0 / (h0 - h1), 0.0, 1.0) : 0.0;
+  const Vec3 x = p0 + t * (p1 - p0);
+  for (int i = 0; i < polygon.corner_count; ++i) {
+    const Vec3& a = polygon.corners[i];
+    const Vec3& b = polygon.corners[(i + 1) % polygon.corner_count];
+    if (glm::dot(glm::cross(b - a, x - a), normal) < -tolerance * glm::length(b - a)) return false;
+  }
+  return true;
+}
+
+// Whether two elements touch or cross (within tolerance): there the kernel is unbounded, so no
+// number of point samples bounds it.
+bool elements_touch(const Element& a, const Vec3& na, const Element& b, const Vec3& nb, double tolerance) {
+  Vec3 ca(0.0), cb(0.0);
+  for (int i = 0; i < a.corner_count; ++i) ca += a.corners[i] / double(a.corner_count);
+  for (int i = 0; i < b.corner_count; ++i) cb += b.corners[i] / double(b.corner_count);
+  double ra = 0, rb = 0;
+  for (int i = 0; i < a.corner_count; ++i) ra = std::max(ra, glm::length(a.corners[i] - ca));
+  for (int i = 0; i < b.corner_count; ++i) rb = std::max(rb, glm::length(b.corners[i] - cb));
+  if (glm::length(ca - cb) > ra + rb + tolerance) return false;
+  for (int i = 0; i < a.corner_count; ++i)
+    for (int j = 0; j < b.corner_count; ++j)
+      if (segment_distance(a.corners[i], a.corners[(i + 1) % a.corner_count], b.corners[j],
+                           b.corners[(j + 1) % b.corner_count]) <= tolerance)
+        return true;
+  for (int i = 0; i < a.corner_count; ++i)
+    if (segment_meets_polygon(a.corners[i], a.corners[(i + 1) % a.corner_count], b, nb, tolerance)) return true;
+  for (int j = 0; j < b.corner_count; ++j)
+    if (segment_meets_polygon(b.corners[j], b.corners[(j + 1) % b.corner_count], a, na, tolerance)) return true;
+  return false;
+}
+
 }  // namespace
 
 std::vector<std::pair<int, int>> initial_pairs(const Scene& scene) {
@@ -73,6 +137,7 @@ Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementO
   double total_area = 0;
   for (const Patch& p : scene_.patches) total_area += p.area;
   min_area_ = settings.min_area > 0 ? settings.min_area : 1e-5 * total_area;
+  touch_tolerance_ = 1e-7 * scene_.size();
   for (std::size_t i = 0; i < scene_.patches.size(); ++i)
     if (scene_.material_of(scene_.patches[i]).is_emitter()) emitters_.push_back(static_cast<int>(i));
   element_count_ = static_cast<std::size_t>(hierarchy.patch_count());
@@ -201,27 +266,32 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
   return v;
 }
 
-void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, int depth) {
+void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch) {
   Verdicts v = evaluate(r, s);
+  const Vec3& nr = scene_.patches[r.patch].normal;
+  const Vec3& ns = scene_.patches[s.patch].normal;
+  const bool touching = may_touch && elements_touch(r, nr, s, ns, touch_tolerance_);
+  const bool resolved = v.worst() <= settings_.eps && !touching;
   const bool r_splittable = r.area > min_area_ && r.depth < kMaxDepth;
   const bool s_splittable = s.area > min_area_ && s.depth < kMaxDepth;
-  if (v.worst() > settings_.eps && (r_splittable || s_splittable)) {
+  if (!resolved && (r_splittable || s_splittable)) {
     Element& larger = (r_splittable && (!s_splittable || r.area >= s.area)) ? r : s;
     if (larger.is_leaf()) count_split();
     larger.split();
     for (auto& child : larger.children) {
       if (&larger == &r)
-        refine(*child, s, out, depth + 1);
+        refine(*child, s, out, touching);
       else
-        refine(r, *child, out, depth + 1);
+        refine(r, *child, out, touching);
     }
     return;
   }
   double forward = v.forward_carries ? v.forward.form_factor : 0.0;
   double backward = v.backward_carries ? v.backward.form_factor : 0.0;
-  if (v.worst() > settings_.eps) {
-    // The kernel is singular here (elements touch, or nearly): point samples cannot bound it, so
-    // transport the exact unoccluded point-to-polygon form factor averaged over the samples instead.
+  if (!resolved) {
+    // Too small to split and still unresolved (the kernel is singular where elements touch): point
+    // samples of k cannot bound it, so transport the exact unoccluded point-to-polygon form factor
+    // averaged over the samples, scaled by their visible fraction.
     const Patch& pr = scene_.patches[r.patch];
     const Patch& ps = scene_.patches[s.patch];
     const auto r_polygon = r.polygon(), s_polygon = s.polygon();
@@ -247,7 +317,7 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
     enable_flush_to_zero();
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       if (progress_ && progress_->cancelled()) throw Interrupted();
-      refine(hierarchy_.root(pairs[i].first), hierarchy_.root(pairs[i].second), per_pair[i], 0);
+      refine(hierarchy_.root(pairs[i].first), hierarchy_.root(pairs[i].second), per_pair[i], true);
       const std::size_t finished = ++done;
       if (progress_ && (finished % 64 == 0 || finished == pairs.size()))
         progress_->update("refine", static_cast<double>(finished), static_cast<double>(pairs.size()));
@@ -270,7 +340,7 @@ bool Refiner::refine_again(std::vector<Link>& links, const std::vector<double>& 
     enable_flush_to_zero();
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       if (progress_ && progress_->cancelled()) throw Interrupted();
-      refine(*links[i].receiver, *links[i].source, per_link[i], 0);
+      refine(*links[i].receiver, *links[i].source, per_link[i], true);
       if (per_link[i].size() != 1 || per_link[i][0].receiver != links[i].receiver ||
           per_link[i][0].source != links[i].source)
         split = true;

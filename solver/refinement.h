@@ -53,7 +53,8 @@ class Refiner {
 
  private:
   struct Verdicts;
-  void refine(Element& r, Element& s, std::vector<Link>& out, int depth);
+  // may_touch: the parent pair touched (pairs under a pair that does not touch never do).
+  void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch);
   Verdicts evaluate(Element& r, Element& s);
   double weight_bound(Element& e);
   double brightness_of(const Element& e) const;
@@ -69,6 +70,7 @@ class Refiner {
   ProgressObserver* progress_;
   RefinementBudget budget_;
   double min_area_;
+  double touch_tolerance_;
   std::vector<int> emitters_;
   std::vector<double> patch_brightness_;
   const std::vector<double>* element_brightness_ = nullptr;

@@ -8,7 +8,6 @@
 #include <fstream>
 #include <limits>
 #include <map>
-#include <numeric>
 #include <regex>
 #include <sstream>
 #include <string_view>
@@ -30,7 +29,7 @@ constexpr double kPlanarRelativeDistance = 1e-6;
 constexpr double kMaxCoordinate = 1e18;
 
 std::string located(const std::string& file, int line, const std::string& message) {
-  if (file.empty()) return message;
+  if (file.empty()) return line > 0 ? fmt::format("line {}: {}", line, message) : message;
   return line > 0 ? fmt::format("{}:{}: {}", file, line, message) : fmt::format("{}: {}", file, message);
 }
 
@@ -40,6 +39,7 @@ double max_abs_component(const Vec3& v) { return std::max({std::abs(v.x), std::a
 
 // Length scaled first, so that tiny or huge components neither underflow nor overflow when squared.
 double robust_length(const Vec3& v) {
+  if (!is_finite(v)) return std::numeric_limits<double>::infinity();
   const double scale = max_abs_component(v);
   return scale > 0 ? scale * glm::length(v / scale) : 0.0;
 }
@@ -67,48 +67,57 @@ Vec3 newell_vector(const std::vector<Vec3>& polygon) {
 
 // Ear clipping of a polygon given counter-clockwise in 2D; returns corner index triples. Among the
 // valid ears it clips the one with the shortest diagonal (in 3D), which gives well-shaped triangles
-// and splits a non-planar quad along its shorter diagonal.
+// and splits a non-planar quad along its shorter diagonal. Clipping an ear changes only its two
+// neighbours, so each step re-examines those two: O(n^2) in all.
 std::vector<std::array<int, 3>> clip_ears(const std::vector<Vec2>& flat, const std::vector<Vec3>& space,
                                           double min_doubled_area) {
-  std::vector<int> ring(flat.size());
-  std::iota(ring.begin(), ring.end(), 0);
-  std::vector<std::array<int, 3>> triangles;
-  while (ring.size() > 3) {
-    const std::size_t n = ring.size();
-    std::size_t best = n;
-    double best_diagonal = std::numeric_limits<double>::infinity();
-    std::size_t most_convex = 0;
-    double most_convex_turn = -std::numeric_limits<double>::infinity();
-    for (std::size_t k = 0; k < n; ++k) {
-      const int a = ring[(k + n - 1) % n], b = ring[k], c = ring[(k + 1) % n];
-      const double turn = cross2(flat[a], flat[b], flat[c]);
-      if (turn > most_convex_turn) {
-        most_convex_turn = turn;
-        most_convex = k;
-      }
-      if (turn <= min_doubled_area) continue;
-      bool empty = true;
-      for (int m : ring) {
-        const Vec2& p = flat[m];
-        if (m == a || m == b || m == c || p == flat[a] || p == flat[b] || p == flat[c]) continue;
-        if (cross2(flat[a], flat[b], p) >= 0 && cross2(flat[b], flat[c], p) >= 0 &&
-            cross2(flat[c], flat[a], p) >= 0) {
-          empty = false;
-          break;
-        }
-      }
-      const double diagonal = glm::length(space[c] - space[a]);
-      if (empty && diagonal < best_diagonal) {
-        best_diagonal = diagonal;
-        best = k;
+  const int n = static_cast<int>(flat.size());
+  constexpr double kNotAnEar = std::numeric_limits<double>::infinity();
+  std::vector<int> previous(n), next(n);
+  for (int i = 0; i < n; ++i) {
+    previous[i] = (i + n - 1) % n;
+    next[i] = (i + 1) % n;
+  }
+  const auto turn_at = [&](int b) { return cross2(flat[previous[b]], flat[b], flat[next[b]]); };
+  // The length of the diagonal an ear at b would cut, or kNotAnEar.
+  const auto ear_diagonal = [&](int b) {
+    const int a = previous[b], c = next[b];
+    if (turn_at(b) <= min_doubled_area) return kNotAnEar;
+    for (int m = next[c]; m != a; m = next[m]) {
+      const Vec2& p = flat[m];
+      if (p == flat[a] || p == flat[b] || p == flat[c]) continue;
+      if (cross2(flat[a], flat[b], p) >= 0 && cross2(flat[b], flat[c], p) >= 0 &&
+          cross2(flat[c], flat[a], p) >= 0) {
+        return kNotAnEar;
       }
     }
+    return glm::length(space[c] - space[a]);
+  };
+  std::vector<double> diagonal(n);
+  for (int b = 0; b < n; ++b) diagonal[b] = ear_diagonal(b);
+
+  std::vector<std::array<int, 3>> triangles;
+  int start = 0;
+  for (int remaining = n; remaining > 3; --remaining) {
+    int clipped = start;
+    for (int b = next[start]; b != start; b = next[b]) {
+      if (diagonal[b] < diagonal[clipped]) clipped = b;
+    }
     // No ear means a degenerate or self-intersecting remainder: clip its most convex corner anyway.
-    const std::size_t k = best < n ? best : most_convex;
-    triangles.push_back({ring[(k + n - 1) % n], ring[k], ring[(k + 1) % n]});
-    ring.erase(ring.begin() + static_cast<std::ptrdiff_t>(k));
+    if (diagonal[clipped] == kNotAnEar) {
+      for (int b = next[start]; b != start; b = next[b]) {
+        if (turn_at(b) > turn_at(clipped)) clipped = b;
+      }
+    }
+    const int a = previous[clipped], c = next[clipped];
+    triangles.push_back({a, clipped, c});
+    next[a] = c;
+    previous[c] = a;
+    start = a;
+    diagonal[a] = ear_diagonal(a);
+    diagonal[c] = ear_diagonal(c);
   }
-  triangles.push_back({ring[0], ring[1], ring[2]});
+  triangles.push_back({previous[start], start, next[start]});
   return triangles;
 }
 
@@ -158,7 +167,8 @@ void Scene::update_bounds() {
 void Scene::add_polygon(const std::vector<Vec3>& corners, int material, int object, int line,
                         const std::vector<int>& vertex_ids, const std::vector<Vec2>& uvs) {
   const auto drop = [&](const std::string& why) {
-    warnings.push_back(located(path, line, fmt::format("polygon with {} corners dropped: {}", corners.size(), why)));
+    warnings.push_back(
+        located(path, line, fmt::format("polygon with {} corners dropped: {}", corners.size(), why)));
   };
   if (!std::all_of(corners.begin(), corners.end(), is_finite)) return drop("a corner is not finite");
 
@@ -218,9 +228,10 @@ void Scene::add_polygon(const std::vector<Vec3>& corners, int material, int obje
     bool planar_and_convex = true;
     for (int i = 0; i < 4; ++i) {
       const Vec3 turn = glm::cross(outline[i] - outline[(i + 3) % 4], outline[(i + 1) % 4] - outline[i]);
-      planar_and_convex = planar_and_convex &&
-                          std::abs(glm::dot(outline[i] - center, normal)) <= kPlanarRelativeDistance * diagonal &&
-                          glm::dot(turn, normal) > min_area;
+      planar_and_convex =
+          planar_and_convex &&
+          std::abs(glm::dot(outline[i] - center, normal)) <= kPlanarRelativeDistance * diagonal &&
+          glm::dot(turn, normal) > min_area;
     }
     if (planar_and_convex) return emit({0, 1, 2, 3});
   }
@@ -234,20 +245,27 @@ void Scene::add_polygon(const std::vector<Vec3>& corners, int material, int obje
   const Vec3 v = glm::cross(normal, u);
   std::vector<Vec2> flat;
   for (const Vec3& p : outline) flat.emplace_back(glm::dot(p - lo, u), glm::dot(p - lo, v));
+  bool faces_backwards = false;
   for (const auto& triangle : clip_ears(flat, outline, 2 * min_area)) {
     emit({triangle[0], triangle[1], triangle[2]});
+    const Vec3 winding =
+        glm::cross(outline[triangle[1]] - outline[triangle[0]], outline[triangle[2]] - outline[triangle[0]]);
+    faces_backwards = faces_backwards || glm::dot(winding, normal) < -2 * min_area;
+  }
+  if (faces_backwards) {
+    warnings.push_back(
+        located(path, line, "self-intersecting polygon: some of its triangles face backwards"));
   }
 }
 
 namespace {
 
-// One `f` line: where it is, how many corners its text lists, and what applies to it.
+// One `f` line: where its text is, for messages, and what applies to it.
 struct FaceLine {
   int line = 0;
   std::size_t text_begin = 0, text_size = 0;
-  int corner_count = 0;
-  int object = 0;       // Scene object index
-  int usemtl = -1;      // index into ObjIndex::usemtl, -1 before any `usemtl`
+  int object = 0;   // Scene object index
+  int usemtl = -1;  // index into ObjIndex::usemtl, -1 before any `usemtl`
 };
 
 struct NamedLine {
@@ -337,7 +355,8 @@ std::vector<double> parse_numbers(const std::vector<std::string_view>& words, co
 std::string read_file(const std::filesystem::path& path, const std::string& name, int line_for_errors) {
   std::error_code error;
   if (!std::filesystem::is_regular_file(path, error)) {
-    throw InputError(name, line_for_errors, std::filesystem::exists(path, error) ? "not a regular file" : "no such file");
+    throw InputError(name, line_for_errors,
+                     std::filesystem::exists(path, error) ? "not a regular file" : "no such file");
   }
   std::ifstream stream(path, std::ios::binary);
   if (!stream) throw InputError(name, line_for_errors, "cannot open the file");
@@ -370,7 +389,8 @@ ObjIndex index_obj(const std::string& text, const std::string& stem, Scene& scen
     } else if (keyword == "f") {
       const int corner_count = static_cast<int>(words.size()) - 1;
       if (corner_count < 3) {
-        throw InputError(scene.path, line, fmt::format("a face needs at least 3 vertices, found {}", corner_count));
+        throw InputError(scene.path, line,
+                         fmt::format("a face needs at least 3 vertices, found {}", corner_count));
       }
       if (current_object < 0) {
         const std::string name = !object_name.empty() ? object_name : !group_name.empty() ? group_name : stem;
@@ -378,7 +398,7 @@ ObjIndex index_obj(const std::string& text, const std::string& stem, Scene& scen
         current_object = found != object_of_name.end() ? found->second : scene.add_object(name);
         object_of_name.emplace(name, current_object);
       }
-      index.faces.push_back({line, begin, content.size(), corner_count, current_object, current_usemtl});
+      index.faces.push_back({line, begin, content.size(), current_object, current_usemtl});
     } else if (keyword == "o") {
       object_name = join(words, 1);
       current_object = -1;
@@ -411,7 +431,8 @@ void index_mtl(const std::string& text, const std::string& file, std::vector<Mtl
     } else if ((words[0] == "Kd" || words[0] == "Ke") && current < entries.size()) {
       const std::vector<double> values = parse_numbers(words, std::string(words[0]), file, line);
       if (values.size() != 1 && values.size() != 3) {
-        throw InputError(file, line, fmt::format("{} needs 1 or 3 numbers, found {}", words[0], values.size()));
+        throw InputError(file, line,
+                         fmt::format("{} needs 1 or 3 numbers, found {}", words[0], values.size()));
       }
       // "Kd r" alone means grey, as the MTL format defines.
       const Rgb colour = values.size() == 1 ? Rgb(values[0]) : Rgb(values[0], values[1], values[2]);
@@ -423,19 +444,22 @@ void index_mtl(const std::string& text, const std::string& file, std::vector<Mtl
 void check_material(const MtlEntry& entry) {
   for (int c = 0; c < 3; ++c) {
     if (entry.kd[c] >= 1) {
-      throw InputError(entry.file, entry.line,
-                       fmt::format("material '{}': Kd {} must be in [0, 1): a reflectance of 1 or more creates energy",
-                                   entry.name, entry.kd[c]));
+      throw InputError(
+          entry.file, entry.line,
+          fmt::format("material '{}': Kd {} must be in [0, 1): a reflectance of 1 or more creates energy",
+                      entry.name, entry.kd[c]));
     }
     if (entry.kd[c] < 0) {
-      throw InputError(entry.file, entry.line,
-                       fmt::format("material '{}': Kd {} must be in [0, 1): a negative reflectance is not physical",
-                                   entry.name, entry.kd[c]));
+      throw InputError(
+          entry.file, entry.line,
+          fmt::format("material '{}': Kd {} must be in [0, 1): a negative reflectance is not physical",
+                      entry.name, entry.kd[c]));
     }
     if (entry.ke[c] < 0) {
-      throw InputError(entry.file, entry.line,
-                       fmt::format("material '{}': Ke {} must not be negative: a negative emission is not physical",
-                                   entry.name, entry.ke[c]));
+      throw InputError(
+          entry.file, entry.line,
+          fmt::format("material '{}': Ke {} must not be negative: a negative emission is not physical",
+                      entry.name, entry.ke[c]));
     }
   }
 }
@@ -467,10 +491,11 @@ Scene load_obj(const std::filesystem::path& path) {
     const std::filesystem::path mtl_path = path.parent_path() / library.name;
     std::error_code error;
     if (!std::filesystem::is_regular_file(mtl_path, error)) {
-      scene.warnings.push_back(located(scene.path, library.line,
-                                       fmt::format("material library '{}' not found: its materials are replaced "
-                                                   "by the default material",
-                                                   library.name)));
+      scene.warnings.push_back(
+          located(scene.path, library.line,
+                  fmt::format("material library '{}' not found: its materials are replaced "
+                              "by the default material",
+                              library.name)));
       continue;
     }
     const std::string text = read_file(mtl_path, mtl_path.string(), 0);
@@ -507,10 +532,11 @@ Scene load_obj(const std::filesystem::path& path) {
     if (!known && face.usemtl >= 0 && !usemtl_warned[face.usemtl]) {
       usemtl_warned[face.usemtl] = true;
       const NamedLine& use = index.usemtl[face.usemtl];
-      scene.warnings.push_back(located(scene.path, use.line,
-                                       fmt::format("material '{}' is not defined in any material library read so "
-                                                   "far: the default material is used",
-                                                   use.name)));
+      scene.warnings.push_back(
+          located(scene.path, use.line,
+                  fmt::format("material '{}' is not defined in any material library read so "
+                              "far: the default material is used",
+                              use.name)));
     }
     const int key = known ? tiny_material : -1;
     const auto found = scene_material_of.find(key);
@@ -548,27 +574,30 @@ Scene load_obj(const std::filesystem::path& path) {
         }
         if (corner.texcoord_index >= static_cast<int>(attrib.texcoords.size() / 2) ||
             corner.texcoord_index < -1) {
-          throw InputError(scene.path, face.line,
-                           fmt::format("texture coordinate reference '{}' is out of range: the file defines {} "
-                                       "texture coordinates",
-                                       reference, attrib.texcoords.size() / 2));
+          throw InputError(
+              scene.path, face.line,
+              fmt::format("texture coordinate reference '{}' is out of range: the file defines {} "
+                          "texture coordinates",
+                          reference, attrib.texcoords.size() / 2));
         }
         corners.push_back(scene.positions[corner.vertex_index]);
         vertex_ids.push_back(corner.vertex_index);
         if (corner.texcoord_index >= 0) {
-          uvs.emplace_back(attrib.texcoords[2 * corner.texcoord_index], attrib.texcoords[2 * corner.texcoord_index + 1]);
+          uvs.emplace_back(attrib.texcoords[2 * corner.texcoord_index],
+                           attrib.texcoords[2 * corner.texcoord_index + 1]);
         }
       }
       offset += count;
       if (uvs.size() != corners.size()) uvs.clear();
-      scene.add_polygon(corners, material_for(shape.mesh.material_ids[f], face), face.object, face.line, vertex_ids,
-                        uvs);
+      scene.add_polygon(corners, material_for(shape.mesh.material_ids[f], face), face.object, face.line,
+                        vertex_ids, uvs);
     }
   }
 
   scene.update_bounds();
   if (scene.patches.empty()) throw NothingToBake(scene.path, 0, "no surface with area: nothing to bake");
-  if (!scene.has_emitter()) throw NothingToBake(scene.path, 0, "no emitter (no material with Ke > 0): nothing to bake");
+  if (!scene.has_emitter())
+    throw NothingToBake(scene.path, 0, "no emitter (no material with Ke > 0): nothing to bake");
   return scene;
 }
 

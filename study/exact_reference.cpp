@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <string>
+#include <utility>
 
 #include "solver/errors.h"
 #include "solver/form_factor.h"
@@ -21,21 +23,23 @@ constexpr double kSliverAreaFraction = 1e-14;
 constexpr double kRoundingFraction = 1e-12;
 constexpr std::size_t kMaxInclusionExclusionTerms = std::size_t{1} << 20;
 
-double polygon_area(const std::vector<Vec3>& polygon) {
+// Newell's vector: twice the vector area of a planar polygon.
+Vec3 doubled_vector_area(const std::vector<Vec3>& polygon) {
   Vec3 sum(0.0);
   for (std::size_t i = 0; i < polygon.size(); ++i) {
     sum += glm::cross(polygon[i], polygon[(i + 1) % polygon.size()]);
   }
-  return 0.5 * glm::length(sum);
+  return sum;
+}
+
+double polygon_area(const std::vector<Vec3>& polygon) {
+  return 0.5 * glm::length(doubled_vector_area(polygon));
 }
 
 Vec3 unit_normal_of(const std::vector<Vec3>& polygon) {
-  Vec3 sum(0.0);
-  for (std::size_t i = 0; i < polygon.size(); ++i) {
-    sum += glm::cross(polygon[i], polygon[(i + 1) % polygon.size()]);
-  }
-  const double length = glm::length(sum);
-  return length > 0 ? sum / length : Vec3(0.0);
+  const Vec3 doubled = doubled_vector_area(polygon);
+  const double length = glm::length(doubled);
+  return length > 0 ? doubled / length : Vec3(0.0);
 }
 
 Vec3 mean_of(const std::vector<Vec3>& polygon) {
@@ -44,7 +48,7 @@ Vec3 mean_of(const std::vector<Vec3>& polygon) {
   return sum / static_cast<double>(polygon.size());
 }
 
-// Where the source plane's normal points away from x, so that depth grows from x (0) to the plane (1).
+// The source's plane as seen from x: depth grows from 0 at x to 1 on the plane.
 struct SourcePlane {
   Vec3 point{0.0};
   Vec3 toward_x{0.0};  // unit normal on x's side

@@ -2,6 +2,7 @@
 // against values worked out by hand.
 #include "study/exact_reference.h"
 
+#include <array>
 #include <cmath>
 #include <random>
 #include <string>
@@ -25,12 +26,15 @@ Polygon rectangle_at_height(double x0, double x1, double y0, double y1, double z
 
 Polygon reversed(const Polygon& polygon) { return Polygon(polygon.rbegin(), polygon.rend()); }
 
+// Scenes are built from Scene's fields alone, so these tests rely on no loader or triangulator.
 void add_patch(Scene& scene, const Polygon& corners, int material, int object) {
   Patch patch;
   patch.corner_count = static_cast<int>(corners.size());
   for (int c = 0; c < patch.corner_count; ++c) patch.corners[c] = corners[c];
-  const Vec3 doubled = glm::cross(corners[1] - corners[0], corners[2] - corners[0]) +
-                       (corners.size() == 4 ? glm::cross(corners[2] - corners[0], corners[3] - corners[0]) : Vec3(0.0));
+  Vec3 doubled(0.0);
+  for (std::size_t i = 0; i < corners.size(); ++i) {
+    doubled += glm::cross(corners[i], corners[(i + 1) % corners.size()]);
+  }
   patch.normal = glm::normalize(doubled);
   patch.area = 0.5 * glm::length(doubled);
   patch.material = material;
@@ -256,6 +260,59 @@ TEST(VisibleFormFactor, OccluderThroughThePointIsRejected) {
   EXPECT_THROW(visible_form_factor({0, 0, 0}, {0, 0, 1}, kLight, {wall_through_x}), Error);
 }
 
+// The Cornell box's floor, light (at the ceiling's height) and two blocks (sides extruded down from
+// their tops, no bottoms), plus the ceiling, which lies in the light's plane and so hides nothing.
+Scene cornell_floor_light_and_blocks() {
+  Scene scene;
+  const int white = add_material(scene, Rgb(0.725, 0.71, 0.68), Rgb(0.0));
+  const int light = add_material(scene, Rgb(0.0), Rgb(1.0));
+  add_patch(scene, {{552.8, 0, 0}, {0, 0, 0}, {0, 0, 559.2}, {549.6, 0, 559.2}}, white,
+            add_object(scene, "floor"));
+  add_patch(scene, {{556, 548.8, 0}, {556, 548.8, 559.2}, {0, 548.8, 559.2}, {0, 548.8, 0}}, white,
+            add_object(scene, "ceiling"));
+  add_patch(scene, {{343, 548.8, 227}, {343, 548.8, 332}, {213, 548.8, 332}, {213, 548.8, 227}}, light,
+            add_object(scene, "light"));
+  const std::vector<Polygon> tops = {{{130, 165, 65}, {82, 165, 225}, {240, 165, 272}, {290, 165, 114}},
+                                     {{423, 330, 247}, {265, 330, 296}, {314, 330, 456}, {472, 330, 406}}};
+  for (const Polygon& top : tops) {
+    const int block = add_object(scene, "block");
+    add_patch(scene, top, white, block);
+    for (std::size_t i = 0; i < top.size(); ++i) {
+      const Vec3 a = top[i], b = top[(i + 1) % top.size()];
+      add_patch(scene, {a, {a.x, 0, a.z}, {b.x, 0, b.z}, b}, white, block);
+    }
+  }
+  return scene;
+}
+
+TEST(ExactDirectLight, CornellBoxLightToFloorMatchesReferenceTable) {
+  const Scene scene = cornell_floor_light_and_blocks();
+  std::string reason;
+  const std::optional<ExactDirectSetup> setup = exact_direct_setup(scene, 0, &reason);
+  ASSERT_TRUE(setup.has_value()) << reason;
+  EXPECT_FALSE(setup->exact_radiosity);
+  // By reciprocity F(light -> floor) is the floor integral of the point form factor over the light's
+  // area; the midpoint rule over the floor quad's bilinear map.
+  const std::array<Vec3, 4>& floor = scene.patches[0].corners;
+  const int cells = 300;
+  double unoccluded = 0, visible = 0;
+  for (int i = 0; i < cells; ++i) {
+    for (int j = 0; j < cells; ++j) {
+      const double u = (i + 0.5) / cells, v = (j + 0.5) / cells;
+      const Vec3 x =
+          (1 - u) * (1 - v) * floor[0] + u * (1 - v) * floor[1] + u * v * floor[2] + (1 - u) * v * floor[3];
+      const Vec3 du = (1 - v) * (floor[1] - floor[0]) + v * (floor[2] - floor[3]);
+      const Vec3 dv = (1 - u) * (floor[3] - floor[0]) + u * (floor[2] - floor[1]);
+      const double cell_area = glm::length(glm::cross(du, dv)) / (cells * cells);
+      unoccluded += cell_area * point_to_polygon_form_factor(x, {0, 1, 0}, setup->emitters[0].polygon);
+      visible += cell_area * exact_direct_light(*setup, x, {0, 1, 0}).irradiance.x;
+    }
+  }
+  const double light_area = 130.0 * 105.0;
+  EXPECT_NEAR(unoccluded / light_area, 0.2415362002, 1e-6);
+  EXPECT_NEAR(visible / light_area, 0.123153, 3 * 0.00002);  // the table's Monte Carlo, 3 standard errors
+}
+
 TEST(ExactDirectLight, RadiosityIsReflectanceTimesEmissionTimesVisibleFormFactor) {
   const std::optional<ExactDirectSetup> setup = exact_direct_setup(m3_scene(), 0);
   ASSERT_TRUE(setup.has_value());
@@ -268,7 +325,8 @@ TEST(ExactDirectLight, RadiosityIsReflectanceTimesEmissionTimesVisibleFormFactor
     ASSERT_EQ(light.visibility.size(), 1u);
     EXPECT_NEAR(light.visibility[0], visible / unoccluded, 1e-15);
     const Rgb radiosity = exact_direct_radiosity(*setup, x, up, kFloorReflectance, Rgb(0.1));
-    EXPECT_NEAR(glm::length(radiosity - (Rgb(0.1) + kFloorReflectance * kLightEmission * visible)), 0.0, 1e-15);
+    const Rgb expected = Rgb(0.1) + kFloorReflectance * kLightEmission * visible;
+    EXPECT_NEAR(glm::length(radiosity - expected), 0.0, 1e-15);
   }
   EXPECT_EQ(exact_direct_light(*setup, {0, 0, 0}, up).visibility[0], 0.0);
   EXPECT_EQ(exact_direct_light(*setup, {3, 0, 0}, up).visibility[0], 1.0);

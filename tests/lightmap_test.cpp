@@ -146,9 +146,11 @@ std::optional<Vec3> barycentric_inside(const UvTriangle& t, const Vec2& p, doubl
 }
 
 // The surface point of a patch at a UV of the atlas, if the UV lies on the patch.
-std::optional<Vec3> surface_at(const Patch& patch, const std::array<Vec2, 4>& uv, const Vec2& at) {
+// A negative tolerance asks for the point to lie strictly inside.
+std::optional<Vec3> surface_at(const Patch& patch, const std::array<Vec2, 4>& uv, const Vec2& at,
+                               double tolerance = 1e-12) {
   for (const auto& c : halves(patch)) {
-    if (const auto w = barycentric_inside({uv[c[0]], uv[c[1]], uv[c[2]]}, at)) {
+    if (const auto w = barycentric_inside({uv[c[0]], uv[c[1]], uv[c[2]]}, at, tolerance)) {
       return w->x * patch.corners[c[0]] + w->y * patch.corners[c[1]] + w->z * patch.corners[c[2]];
     }
   }
@@ -283,7 +285,10 @@ Scene subdivided_box(const std::string& object_name, const Vec3& size) {
   return scene;
 }
 
-TEST(LightmapTest, TexelCentresMatchTheReconstructionOnAGeneratedAtlas) {
+// Coarse patches and finely cut ones (whose triangles the writer looks up through a grid of its own).
+class TexelCentres : public ::testing::TestWithParam<int> {};
+
+TEST_P(TexelCentres, MatchTheReconstructionOnAGeneratedAtlas) {
   const Scene scene = unit_floor("floor");
   std::vector<std::string> warnings;
   LightmapOptions options;
@@ -296,8 +301,8 @@ TEST(LightmapTest, TexelCentresMatchTheReconstructionOnAGeneratedAtlas) {
   EXPECT_EQ(lightmap.file, "lightmaps/floor.exr");
   EXPECT_EQ(std::max(lightmap.width, lightmap.height), 64);
 
-  const Solution solution = solution_with_field(scene, linear_field);
-  const fs::path dir = fresh_directory("centres");
+  const Solution solution = solution_with_field(scene, linear_field, GetParam());
+  const fs::path dir = fresh_directory("centres" + std::to_string(GetParam()));
   write_lightmaps(solution, atlas, dir);
   const Image image = read_exr(dir / lightmap.file);
   ASSERT_EQ(image.width, lightmap.width);
@@ -326,12 +331,53 @@ TEST(LightmapTest, TexelCentresMatchTheReconstructionOnAGeneratedAtlas) {
   EXPECT_GE(checked, (64 - 2 * options.gutter - 2) * (64 - 2 * options.gutter - 2));
 }
 
+INSTANTIATE_TEST_SUITE_P(LightmapTest, TexelCentres, ::testing::Values(3, 40));
+
+TEST(LightmapTest, TexelsFollowTheReconstructionOfSolverLeaves) {
+  const Scene scene = unit_floor("floor");
+  // The floor as 4 x 4 leaves of constant radiosity, smoothed by the solver's own reconstruction.
+  Solution solution;
+  solution.scene = &scene;
+  solution.patch_leaf_begin = {0, 16};
+  for (int j = 0; j < 4; ++j) {
+    for (int i = 0; i < 4; ++i) {
+      Leaf leaf;
+      leaf.corner_count = 4;
+      leaf.corners = {Vec3(i, 0, j) / 4.0, Vec3(i, 0, j + 1) / 4.0, Vec3(i + 1, 0, j + 1) / 4.0,
+                      Vec3(i + 1, 0, j) / 4.0};
+      leaf.area = 1.0 / 16;
+      leaf.radiosity = linear_field(Vec3(i + 0.5, 0, j + 0.5) / 4.0);
+      solution.leaves.push_back(leaf);
+    }
+  }
+  solution.mesh = build_conforming_mesh(scene, solution.leaves, solution.patch_leaf_begin);
+  LightmapOptions options;
+  options.resolution = 64;
+  const LightmapAtlas atlas = build_lightmap_atlas(scene, options, nullptr);
+  const fs::path dir = fresh_directory("leaves");
+  write_lightmaps(solution, atlas, dir);
+  const Image image = read_exr(dir / atlas.objects.at(0).file);
+  int checked = 0;
+  for (int row = 0; row < image.height; ++row) {
+    for (int x = 0; x < image.width; ++x) {
+      const Vec2 centre((x + 0.5) / image.width, 1 - (row + 0.5) / image.height);
+      const auto point = surface_at(scene.patches[0], atlas.patch_uv[0], centre);
+      if (!point || point->x < 0.05 || point->x > 0.95 || point->z < 0.05 || point->z > 0.95) continue;
+      // A 3 x 3 box filter of a piecewise-linear field stays close to its value at the centre.
+      EXPECT_LT(relative_difference(image.at(x, row), radiosity_at(solution.mesh, 0, *point)), 0.01)
+          << "texel " << x << ", " << row;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 40 * 40);
+}
+
 TEST(LightmapTest, ConnectedCoplanarFacesFormOneChartWithSharedCorners) {
   Scene scene;
   scene.add_material(Material{"grey", Rgb(0.5), Rgb(0.0), 0});
   const int object = scene.add_object("tiles");
-  // A 3 x 3 grid of unit tiles on the floor sharing ids, and one tile without ids that shares an
-  // edge with the grid by position only.
+  // A 3 x 3 grid of unit tiles on the floor sharing ids, and one tile without ids that meets the
+  // grid along an edge by position only.
   auto id = [](int i, int j) { return j * 4 + i; };
   for (int j = 0; j < 3; ++j) {
     for (int i = 0; i < 3; ++i) {
@@ -351,7 +397,9 @@ TEST(LightmapTest, ConnectedCoplanarFacesFormOneChartWithSharedCorners) {
     for (int c = 0; c < patch.corner_count; ++c) {
       const auto [it, inserted] = uv_at.emplace(std::array<double, 3>{patch.corners[c].x, patch.corners[c].y,
                                                                       patch.corners[c].z}, atlas.patch_uv[p][c]);
-      if (!inserted) EXPECT_LT(glm::length(it->second - atlas.patch_uv[p][c]), 1e-12);
+      if (!inserted) {
+        EXPECT_LT(glm::length(it->second - atlas.patch_uv[p][c]), 1e-12);
+      }
     }
     const Vec2 image(atlas.objects[0].width, atlas.objects[0].height);
     const double side01 = glm::length((atlas.patch_uv[p][1] - atlas.patch_uv[p][0]) * image);
@@ -448,6 +496,41 @@ TEST(LightmapTest, ChartsDoNotOverlapAndKeepGutters) {
   EXPECT_GT(covered, 0.4 * w * h);
 }
 
+TEST(LightmapTest, ASurfaceWindingOverItselfIsSplitIntoCharts) {
+  Scene scene;
+  scene.add_material(Material{"grey", Rgb(0.5), Rgb(0.0), 0});
+  const int object = scene.add_object("ramp");
+  // A gently rising spiral ramp of one and a half turns: every face is within a few degrees of
+  // horizontal and joined to the next, but a single projection would fold the second turn over the
+  // first.
+  const int steps = 18;
+  auto corner = [](int step, double radius) {
+    const double angle = step * 3.14159265358979 / 6, height = 0.02 * step;
+    return Vec3(radius * std::cos(angle), height, -radius * std::sin(angle));
+  };
+  for (int k = 0; k < steps; ++k) {
+    scene.add_polygon({corner(k, 1), corner(k, 2), corner(k + 1, 2), corner(k + 1, 1)}, 0, object, 0,
+                      {2 * k, 2 * k + 1, 2 * k + 3, 2 * k + 2});
+  }
+  scene.update_bounds();
+  const LightmapAtlas atlas = build_lightmap_atlas(scene, LightmapOptions{}, nullptr);
+  const ObjectLightmap& lightmap = atlas.objects.at(0);
+  EXPECT_GE(lightmap.chart_count, 2);
+  EXPECT_LE(lightmap.chart_count, 3);
+  for (int owner : chart_raster(scene, atlas, lightmap)) ASSERT_NE(owner, -2);
+  // Within a chart, faces must not cover one another either: no texel centre strictly inside two.
+  for (int y = 0; y < lightmap.height; y += 2) {
+    for (int x = 0; x < lightmap.width; x += 2) {
+      const Vec2 uv((x + 0.5) / lightmap.width, (y + 0.5) / lightmap.height);
+      int faces = 0;
+      for (std::size_t p = 0; p < scene.patches.size(); ++p) {
+        faces += surface_at(scene.patches[p], atlas.patch_uv[p], uv, -1e-9).has_value() ? 1 : 0;
+      }
+      ASSERT_LE(faces, 1) << "texel " << x << ", " << y;
+    }
+  }
+}
+
 TEST(LightmapTest, ATiltedFaceGetsATightChart) {
   Scene scene;
   scene.add_material(Material{"grey", Rgb(0.5), Rgb(0.0), 0});
@@ -515,12 +598,12 @@ TEST(LightmapTest, OverlappingUvsWarnAndGetAGeneratedAtlas) {
   ASSERT_EQ(atlas.objects.size(), 1u);
   EXPECT_TRUE(atlas.objects[0].generated_uvs);
   for (int owner : chart_raster(scene, atlas, atlas.objects[0])) EXPECT_NE(owner, -2);
-  // The generated UVs cover the two faces separately: no texel centre lies on both.
+  // The generated UVs cover the two faces separately: no texel centre lies inside both.
   for (int y = 0; y < atlas.objects[0].height; ++y) {
     for (int x = 0; x < atlas.objects[0].width; ++x) {
       const Vec2 uv((x + 0.5) / atlas.objects[0].width, (y + 0.5) / atlas.objects[0].height);
-      const bool on_first = surface_at(scene.patches[0], atlas.patch_uv[0], uv).has_value();
-      const bool on_second = surface_at(scene.patches[1], atlas.patch_uv[1], uv).has_value();
+      const bool on_first = surface_at(scene.patches[0], atlas.patch_uv[0], uv, -1e-9).has_value();
+      const bool on_second = surface_at(scene.patches[1], atlas.patch_uv[1], uv, -1e-9).has_value();
       ASSERT_FALSE(on_first && on_second) << "texel " << x << ", " << y;
     }
   }
@@ -626,9 +709,10 @@ TEST(LightmapTest, LightmappedObjReloadsWithTheAtlasUvs) {
     ASSERT_EQ(after.corner_count, before.corner_count);
     ASSERT_TRUE(after.has_uv);
     EXPECT_EQ(reloaded.material_of(after).name, scene.material_of(before).name);
+    // The OBJ reader keeps single precision.
     for (int c = 0; c < before.corner_count; ++c) {
-      EXPECT_EQ(after.corners[c], before.corners[c]);
-      EXPECT_EQ(after.uv[c], atlas.patch_uv[p][c]);
+      EXPECT_LT(glm::length(after.corners[c] - before.corners[c]), 1e-6);
+      EXPECT_LT(glm::length(after.uv[c] - atlas.patch_uv[p][c]), 1e-6);
     }
   }
   const Material& lamp_material = reloaded.materials[reloaded.patches.back().material];

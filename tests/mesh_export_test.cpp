@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "exporters/mesh.h"
 #include "solver/errors.h"
 
@@ -85,7 +87,8 @@ struct TwoObjectScene {
 };
 
 fs::path fresh_directory(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("penumbra_mesh_export_" + name);
+  const fs::path dir = fs::temp_directory_path() /
+                        ("penumbra_mesh_export_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "exporters/pov.h"
 #include "solver/errors.h"
 
@@ -24,7 +26,8 @@ namespace fs = std::filesystem;
 constexpr double kPi = 3.14159265358979323846;
 
 fs::path fresh_directory(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("penumbra_pov_export_" + name);
+  const fs::path dir = fs::temp_directory_path() /
+                        ("penumbra_pov_export_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

@@ -6,10 +6,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "solver/errors.h"
 
@@ -20,7 +23,21 @@ namespace fs = std::filesystem;
 
 constexpr double kTight = 1e-12;
 
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+double cross2d(const Vec2& a, const Vec2& b) { return a.x * b.y - a.y * b.x; }
+
+// Point in polygon by the crossing rule, independent of any triangulation.
+bool inside(const std::vector<Vec2>& polygon, const Vec2& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
+    const Vec2 &a = polygon[i], &b = polygon[j];
+    if ((a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x) in = !in;
+  }
+  return in;
+}
 
 double total_area(const Scene& scene) {
   double sum = 0;
@@ -32,8 +49,10 @@ double total_area(const Scene& scene) {
 class SceneFiles : public ::testing::Test {
  protected:
   void SetUp() override {
+    // The process id keeps runs from different build trees apart.
     dir_ = fs::temp_directory_path() /
-           (std::string("penumbra_scene_test_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+           fmt::format("penumbra_scene_test_{}_{}", ::getpid(),
+                       ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -72,7 +91,7 @@ Thrown error_of_loading(const fs::path& obj) {
 
 // --- polygons built in code -------------------------------------------------------------------
 
-TEST(AddPolygon, PlanarConvexQuadStaysOnePatchWithAreaAndWindingNormal) {
+TEST(ScenePolygon, PlanarConvexQuadStaysOnePatchWithAreaAndWindingNormal) {
   Scene scene;
   scene.add_polygon({{0, 0, 2}, {1, 0, 2}, {1, 1, 2}, {0, 1, 2}}, 0, 0);
   scene.add_polygon({{0, 1, 2}, {1, 1, 2}, {1, 0, 2}, {0, 0, 2}}, 0, 0);  // clockwise from +z
@@ -88,14 +107,14 @@ TEST(AddPolygon, PlanarConvexQuadStaysOnePatchWithAreaAndWindingNormal) {
   EXPECT_TRUE(scene.warnings.empty());
 }
 
-TEST(AddPolygon, QuadWithinPlanarToleranceStaysWhole) {
+TEST(ScenePolygon, QuadWithinPlanarToleranceStaysWhole) {
   Scene scene;
   scene.add_polygon({{0, 0, 0}, {1, 0, 0}, {1, 1, 1e-9}, {0, 1, 0}}, 0, 0);
   ASSERT_EQ(scene.patches.size(), 1u);
   EXPECT_EQ(scene.patches[0].corner_count, 4);
 }
 
-TEST(AddPolygon, TrapezoidCentroidIsTheAreaCentroid) {
+TEST(ScenePolygon, TrapezoidCentroidIsTheAreaCentroid) {
   // Bottom a = 3, top b = 1, height 1: the centroid lies h (a + 2b) / (3 (a + b)) = 5/12 above the base.
   Scene scene;
   scene.add_polygon({{0, 0, 0}, {3, 0, 0}, {2, 1, 0}, {1, 1, 0}}, 0, 0);
@@ -104,7 +123,7 @@ TEST(AddPolygon, TrapezoidCentroidIsTheAreaCentroid) {
   EXPECT_NEAR(glm::distance(scene.patches[0].centroid(), Vec3(1.5, 5.0 / 12.0, 0)), 0.0, kTight);
 }
 
-TEST(AddPolygon, NonPlanarQuadSplitsAlongItsShorterDiagonal) {
+TEST(ScenePolygon, NonPlanarQuadSplitsAlongItsShorterDiagonal) {
   // Diagonal 1-3 (length sqrt 2) is shorter than 0-2 (sqrt 3): triangles (0,1,3) of area 1/2 and
   // (1,2,3) with edge vectors (0,1,1) and (-1,1,0), of area |(-1,-1,1)| / 2 = sqrt(3) / 2.
   const std::vector<Vec3> quad{{0, 0, 0}, {1, 0, 0}, {1, 1, 1}, {0, 1, 0}};
@@ -112,6 +131,7 @@ TEST(AddPolygon, NonPlanarQuadSplitsAlongItsShorterDiagonal) {
   scene.add_polygon(quad, 0, 0, 7, {10, 11, 12, 13});
   ASSERT_EQ(scene.patches.size(), 2u);
   EXPECT_NEAR(total_area(scene), 0.5 + std::sqrt(3.0) / 2, kTight);
+  EXPECT_TRUE(scene.warnings.empty());
   for (const Patch& p : scene.patches) {
     EXPECT_EQ(p.corner_count, 3);
     EXPECT_EQ(p.line, 7);
@@ -129,7 +149,7 @@ TEST(AddPolygon, NonPlanarQuadSplitsAlongItsShorterDiagonal) {
   }
 }
 
-TEST(AddPolygon, ConcaveQuadIsCutThroughItsReflexCorner) {
+TEST(ScenePolygon, ConcaveQuadIsCutThroughItsReflexCorner) {
   // An arrowhead: the triangle (0,0) (2,0) (1,2) of area 2 less the notch (0,0) (2,0) (1,0.5) of area 1/2.
   Scene scene;
   scene.add_polygon({{0, 0, 0}, {1, 0.5, 0}, {2, 0, 0}, {1, 2, 0}}, 0, 0);
@@ -138,7 +158,7 @@ TEST(AddPolygon, ConcaveQuadIsCutThroughItsReflexCorner) {
   for (const Patch& p : scene.patches) EXPECT_NEAR(glm::distance(p.normal, Vec3(0, 0, 1)), 0.0, kTight);
 }
 
-TEST(AddPolygon, ConcaveLShapedHexagonIsTriangulatedInsideItsOutline) {
+TEST(ScenePolygon, ConcaveLShapedHexagonIsTriangulatedInsideItsOutline) {
   // A 2x2 square less its upper right unit square: area 3.
   Scene scene;
   scene.add_polygon({{0, 0, 0}, {2, 0, 0}, {2, 1, 0}, {1, 1, 0}, {1, 2, 0}, {0, 2, 0}}, 3, 5, 12);
@@ -154,7 +174,7 @@ TEST(AddPolygon, ConcaveLShapedHexagonIsTriangulatedInsideItsOutline) {
   }
 }
 
-TEST(AddPolygon, TiltedPentagonKeepsAreaAndPlaneNormal) {
+TEST(ScenePolygon, TiltedPentagonKeepsAreaAndPlaneNormal) {
   // A house outline: a 2x1 rectangle under a roof triangle of base 2 and height 1, area 3, turned
   // by 30 degrees about the x axis so that its plane is not axis-aligned.
   const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
@@ -167,12 +187,47 @@ TEST(AddPolygon, TiltedPentagonKeepsAreaAndPlaneNormal) {
   for (const Patch& p : scene.patches) EXPECT_NEAR(glm::distance(p.normal, plane_normal), 0.0, kTight);
 }
 
-TEST(AddPolygon, DegeneratePolygonsAreDroppedWithAWarning) {
+// Star-shaped polygons (one corner per angular sector, random radius) are simple and mostly concave;
+// the shoelace formula gives their area independently of the triangulation.
+TEST(ScenePolygon, RandomStarPolygonsTriangulateToTheirShoelaceArea) {
+  std::mt19937 random(20240611);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 5 + trial % 40;
+    std::vector<Vec2> outline;
+    for (int i = 0; i < n; ++i) {
+      const double angle = (i + 0.1 + 0.8 * unit(random)) * 2 * M_PI / n;
+      const double radius = 0.2 + 0.8 * unit(random);
+      outline.emplace_back(radius * std::cos(angle), radius * std::sin(angle));
+    }
+    double shoelace = 0;
+    for (int i = 0; i < n; ++i) shoelace += cross2d(outline[i], outline[(i + 1) % n]) / 2;
+    // Place the outline in a tilted plane far from the origin.
+    const Vec3 axis_u = glm::normalize(Vec3(1, unit(random), 0.3));
+    const Vec3 axis_v = glm::normalize(glm::cross(Vec3(0.2, unit(random), 1), axis_u));
+    const Vec3 origin(100, -50, 7);
+    std::vector<Vec3> corners;
+    for (const Vec2& p : outline) corners.push_back(origin + p.x * axis_u + p.y * axis_v);
+    Scene scene;
+    scene.add_polygon(corners, 0, 0);
+    EXPECT_LE(scene.patches.size(), static_cast<std::size_t>(n - 2));
+    EXPECT_NEAR(total_area(scene), shoelace, 1e-9) << "trial " << trial;
+    EXPECT_TRUE(scene.warnings.empty()) << "trial " << trial;
+    const Vec3 plane_normal = glm::cross(axis_u, axis_v);
+    for (const Patch& p : scene.patches) {
+      EXPECT_NEAR(glm::distance(p.normal, plane_normal), 0.0, 1e-9) << "trial " << trial;
+      const Vec3 c = p.centroid() - origin;
+      EXPECT_TRUE(inside(outline, Vec2(glm::dot(c, axis_u), glm::dot(c, axis_v)))) << "trial " << trial;
+    }
+  }
+}
+
+TEST(ScenePolygon, DegeneratePolygonsAreDroppedWithAWarning) {
   Scene scene;
-  scene.add_polygon({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, 0, 0, 4);             // collinear
-  scene.add_polygon({{0, 0, 0}, {0, 0, 0}, {1, 1, 1}}, 0, 0, 5);             // two distinct corners
-  scene.add_polygon({{0, 0, 0}, {1, 0, 0}, {1, 1e-7, 0}}, 0, 0, 6);          // a thin sliver, area 5e-8: kept
-  scene.add_polygon({{0, 0, 0}, {1, 0, 0}, {1, 1e-13, 0}}, 0, 0, 7);         // area 5e-14 < 1e-12 x size^2
+  scene.add_polygon({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}, 0, 0, 4);      // collinear
+  scene.add_polygon({{0, 0, 0}, {0, 0, 0}, {1, 1, 1}}, 0, 0, 5);      // two distinct corners
+  scene.add_polygon({{0, 0, 0}, {1, 0, 0}, {1, 1e-7, 0}}, 0, 0, 6);   // a thin sliver, area 5e-8: kept
+  scene.add_polygon({{0, 0, 0}, {1, 0, 0}, {1, 1e-13, 0}}, 0, 0, 7);  // area 5e-14 < 1e-12 x size^2
   ASSERT_EQ(scene.patches.size(), 1u);
   EXPECT_EQ(scene.patches[0].line, 6);
   ASSERT_EQ(scene.warnings.size(), 3u);
@@ -181,7 +236,7 @@ TEST(AddPolygon, DegeneratePolygonsAreDroppedWithAWarning) {
   for (const Patch& p : scene.patches) EXPECT_TRUE(std::isfinite(p.normal.x) && std::isfinite(p.area));
 }
 
-TEST(AddPolygon, CollinearCornerOfAPolygonLeavesNoZeroAreaTriangle) {
+TEST(ScenePolygon, CollinearCornerOfAPolygonLeavesNoZeroAreaTriangle) {
   // A unit square with an extra corner in the middle of its bottom edge.
   Scene scene;
   scene.add_polygon({{0, 0, 0}, {0.5, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, 0, 0);
@@ -190,7 +245,23 @@ TEST(AddPolygon, CollinearCornerOfAPolygonLeavesNoZeroAreaTriangle) {
   EXPECT_TRUE(scene.warnings.empty());
 }
 
-TEST(AddPolygon, UvsAreKeptOnlyWhenEveryCornerHasOne) {
+TEST(ScenePolygon, SelfIntersectingPolygonStaysFiniteAndIsReported) {
+  // A bow tie with lobes of area 2 and 1: the larger lobe runs clockwise.
+  Scene scene;
+  scene.add_polygon({{0, 0, 0}, {2, 2, 0}, {2, 0, 0}, {0, 1, 0}}, 0, 0, 9);
+  ASSERT_FALSE(scene.warnings.empty());
+  EXPECT_TRUE(contains(scene.warnings[0], "self-intersecting"));
+  for (const Patch& p : scene.patches) {
+    EXPECT_TRUE(std::isfinite(p.area) && p.area > 0);
+    EXPECT_NEAR(glm::length(p.normal), 1.0, kTight);
+  }
+  Scene huge;
+  huge.add_polygon({{0, 0, 0}, {1e300, 0, 0}, {0, 1e300, 0}}, 0, 0);
+  EXPECT_TRUE(huge.patches.empty());
+  EXPECT_EQ(huge.warnings.size(), 1u);
+}
+
+TEST(ScenePolygon, UvsAreKeptOnlyWhenEveryCornerHasOne) {
   Scene scene;
   scene.add_polygon({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, 0, 0, 0, {}, {{0, 0}, {1, 0}, {0, 1}});
   scene.add_polygon({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, 0, 0, 0, {}, {{0, 0}, {1, 0}});
@@ -212,7 +283,7 @@ TEST(SceneBounds, CoverEveryCorner) {
 
 // --- OBJ files --------------------------------------------------------------------------------
 
-TEST(LoadObj, ReadsMaterialsObjectsAndQuadsOfTheFixture) {
+TEST(SceneFixture, ReadsMaterialsObjectsAndQuadsOfTheFixture) {
   const Scene scene = load_obj(fs::path(PENUMBRA_SOURCE_DIR) / "tests/data/scenes/lit_room.obj");
   ASSERT_EQ(scene.patches.size(), 3u);
   ASSERT_EQ(scene.objects.size(), 3u);
@@ -256,14 +327,14 @@ TEST_F(SceneFiles, ObjectNamesComeFromOThenGThenTheFileStem) {
                              "mtllib lamp.mtl\n"
                              "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
                              "usemtl lamp\n"
-                             "f 1 2 3 4\n"   // no o or g yet: the file stem
+                             "f 1 2 3 4\n"  // no o or g yet: the file stem
                              "g Walls\n"
                              "f 1 2 3 4\n"
                              "o Lamp\n"
                              "f 1 2 3 4\n"
-                             "g shade\n"      // o wins over g
+                             "g shade\n"  // o wins over g
                              "f 1 2 3 4\n"
-                             "o Walls\n"      // the same name: the same object
+                             "o Walls\n"  // the same name: the same object
                              "f 1 2 3 4\n");
   const Scene scene = load_obj(obj);
   ASSERT_EQ(scene.patches.size(), 5u);
@@ -284,9 +355,9 @@ TEST_F(SceneFiles, PolygonsOfAnObjFileKeepTheirLineAndExactArea) {
                              "usemtl lamp\n"
                              "v 0 0 0\nv 2 0 0\nv 2 1 0\nv 1 1 0\nv 1 2 0\nv 0 2 0\n"
                              "vt 0 0\nvt 1 0\nvt 1 1\n"
-                             "f 1 2 3 4 5 6\n"                // line 12: the L hexagon, area 3
-                             "f 1/1 2/2 3/3\n"                // line 13: a triangle with uvs
-                             "f -6/1 -5/2 -4\n");             // line 14: relative indices, a corner without uv
+                             "f 1 2 3 4 5 6\n"     // line 12: the L hexagon, area 3
+                             "f 1/1 2/2 3/3\n"     // line 13: a triangle with uvs
+                             "f -6/1 -5/2 -4\n");  // line 14: relative indices, a corner without uv
   const Scene scene = load_obj(obj);
   ASSERT_EQ(scene.patches.size(), 6u);
   double hexagon_area = 0;
@@ -324,8 +395,8 @@ TEST_F(SceneFiles, MissingMtlGivesAWarningAndTheDefaultMaterial) {
                              "mtllib absent.mtl\n"
                              "mtllib lamp.mtl\n"
                              "v 0 0 0\nv 1 0 0\nv 1 1 0\n"
-                             "f 1 2 3\n"          // before any usemtl
-                             "usemtl white\n"     // line 7: defined in the missing file
+                             "f 1 2 3\n"       // before any usemtl
+                             "usemtl white\n"  // line 7: defined in the missing file
                              "f 1 2 3\n"
                              "usemtl lamp\n"
                              "f 1 2 3\n");
@@ -342,7 +413,8 @@ TEST_F(SceneFiles, MissingMtlGivesAWarningAndTheDefaultMaterial) {
   }
   EXPECT_EQ(scene.material_of(scene.patches[2]).name, "lamp");
   bool warned_about_white = false;
-  for (const std::string& w : scene.warnings) warned_about_white |= contains(w, ":7:") && contains(w, "'white'");
+  for (const std::string& w : scene.warnings)
+    warned_about_white |= contains(w, ":7:") && contains(w, "'white'");
   EXPECT_TRUE(warned_about_white);
 }
 
@@ -409,8 +481,10 @@ TEST_F(SceneFiles, UnparseableCoordinateNamesItsLine) {
 }
 
 TEST_F(SceneFiles, ReflectanceOfOneIsRejectedAtItsNewmtlLine) {
-  const fs::path mtl = write("bright.mtl", "# too bright\nnewmtl lamp\nKe 1 1 1\n\nnewmtl white\nKd 1.0 0.5 0.5\n");
-  const Thrown e = error_of_loading(write("bright.obj", "mtllib bright.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n"));
+  const fs::path mtl =
+      write("bright.mtl", "# too bright\nnewmtl lamp\nKe 1 1 1\n\nnewmtl white\nKd 1.0 0.5 0.5\n");
+  const Thrown e =
+      error_of_loading(write("bright.obj", "mtllib bright.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n"));
   ASSERT_TRUE(e.thrown);
   EXPECT_FALSE(e.nothing_to_bake);
   EXPECT_EQ(e.file, mtl.string());
@@ -420,12 +494,14 @@ TEST_F(SceneFiles, ReflectanceOfOneIsRejectedAtItsNewmtlLine) {
 
 TEST_F(SceneFiles, NegativeKdOrKeIsRejectedAtItsNewmtlLine) {
   write("dark.mtl", "newmtl lamp\nKd 0.2 0.2 0.2\nKe 1 -0.5 1\n");
-  const Thrown e = error_of_loading(write("dark.obj", "mtllib dark.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n"));
+  const Thrown e =
+      error_of_loading(write("dark.obj", "mtllib dark.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n"));
   EXPECT_EQ(e.line, 1);
   EXPECT_TRUE(contains(e.message, "dark.mtl:1:") && contains(e.message, "Ke -0.5")) << e.message;
 
   write("negative.mtl", "newmtl lamp\nKe 1 1 1\nnewmtl soot\nKd -0.1\n");
-  const Thrown kd = error_of_loading(write("negative.obj", "mtllib negative.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n"));
+  const Thrown kd =
+      error_of_loading(write("negative.obj", "mtllib negative.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n"));
   EXPECT_EQ(kd.line, 3);
   EXPECT_TRUE(contains(kd.message, "material 'soot': Kd -0.1")) << kd.message;
 }
