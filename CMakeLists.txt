@@ -42,7 +42,7 @@ target_link_libraries(penumbra_solver PUBLIC glm::glm fmt::fmt PRIVATE embree TB
 file(GLOB PENUMBRA_EXPORTER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/exporters/*.cpp)
 add_library(penumbra_exporters ${PENUMBRA_EXPORTER_SOURCES})
 target_link_libraries(penumbra_exporters PUBLIC penumbra_solver nlohmann_json::nlohmann_json
-                      PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR)
+                      PRIVATE OpenEXR::OpenEXR)
 
 # study/: accuracy against time: reference solutions, error on a grid, the Cycles peer.
 file(GLOB PENUMBRA_STUDY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/study/*.cpp)
@@ -53,7 +53,8 @@ target_link_libraries(penumbra_study PUBLIC penumbra_exporters)
 file(GLOB PENUMBRA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugin/*.cpp)
 add_executable(penumbra ${PENUMBRA_CLI_SOURCES})
 target_link_libraries(penumbra PRIVATE penumbra_study CLI11::CLI11 TBB::tbb)
-target_compile_definitions(penumbra PRIVATE PENUMBRA_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(penumbra PRIVATE PENUMBRA_VERSION="${PROJECT_VERSION}"
+                           PENUMBRA_STUDY_SCRIPTS="${CMAKE_CURRENT_SOURCE_DIR}/study")
 
 if(PENUMBRA_FUZZ)
   add_executable(scene_fuzzer tests/fuzz/scene_fuzzer.cpp)

@@ -16,7 +16,10 @@
 #include <unordered_map>
 #include <utility>
 
-#include <OpenImageIO/imageio.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfOutputFile.h>
 #include <fmt/format.h>
 
 #include "solver/errors.h"
@@ -848,14 +851,22 @@ void write_exr(const fs::path& file, const LightmapImage& image, const std::stri
       out[2] = static_cast<float>(value.z);
     }
   }
-  auto output = OIIO::ImageOutput::create(file.string());
-  if (!output) throw OutputError(fmt::format("{}: cannot create an EXR writer: {}", file.string(), OIIO::geterror()));
-  OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::FLOAT);
-  spec.attribute("compression", "zip");
-  spec.attribute("oiio:ColorSpace", "Linear");
-  if (!output->open(file.string(), spec) || !output->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) ||
-      !output->close()) {
-    throw OutputError(fmt::format("{}: cannot write: {}", file.string(), output->geterror()));
+  // OpenEXR directly: the writer needs nothing else, and the command line stays quick to start.
+  try {
+    Imf::Header header(image.width, image.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    Imf::FrameBuffer frame;
+    const char* channels[3] = {"R", "G", "B"};
+    for (int c = 0; c < 3; ++c) {
+      header.channels().insert(channels[c], Imf::Channel(Imf::FLOAT));
+      frame.insert(channels[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(pixels.data() + c),
+                                           3 * sizeof(float), 3 * sizeof(float) * image.width));
+    }
+    Imf::OutputFile output(file.string().c_str(), header);
+    output.setFrameBuffer(frame);
+    output.writePixels(image.height);
+  } catch (const std::exception& e) {
+    throw OutputError(fmt::format("{}: cannot write: {}", file.string(), e.what()));
   }
 }
 

@@ -9,6 +9,7 @@
 
 #include "plugin/bake_command.h"
 #include "plugin/progress_display.h"
+#include "plugin/study_command.h"
 #include "solver/errors.h"
 
 namespace {
@@ -26,6 +27,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   penumbra::BakeOptions bake;
   penumbra::setup_bake(app, bake);
+  penumbra::StudyOptions study;
+  penumbra::setup_study(app, study);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -38,14 +41,14 @@ int main(int argc, char** argv) {
     return report(e.what(), 2);
   }
   penumbra::install_interrupt_handler();
-  const bool json = bake.progress == "json";
+  const bool json = (app.got_subcommand("bake") ? bake.progress : study.progress) == "json";
   const auto fail = [&](const std::string& message, int code) {
     if (json) std::fprintf(stderr, "{\"event\":\"error\",\"exit_code\":%d,\"message\":%s}\n", code,
                            nlohmann::json(message).dump().c_str());
     return json ? code : report(message, code);
   };
   try {
-    return penumbra::run_bake(bake);
+    return app.got_subcommand("bake") ? penumbra::run_bake(bake) : penumbra::run_study(study);
   } catch (const penumbra::OptionError& e) {
     return fail(e.what(), 2);
   } catch (const penumbra::NothingToBake& e) {
