@@ -139,6 +139,26 @@ std::vector<ObjectTriangles> split_by_object(const Scene& scene, const Conformin
   return parts;
 }
 
+// POV-Ray keeps mesh vertices in single precision and its per-vertex texture weights lose their
+// accuracy far from the origin (bright specks on a Cornell wall at x = 550): each mesh is written
+// about its own centre and translated into place.
+struct CentredVertices {
+  std::string block;  // vertex_vectors { ... }
+  Vec3 centre;
+};
+
+CentredVertices centred_vertex_vectors(const std::vector<Vec3>& points) {
+  Vec3 lo(HUGE_VAL), hi(-HUGE_VAL);
+  for (const Vec3& p : points) {
+    lo = glm::min(lo, to_pov(p));
+    hi = glm::max(hi, to_pov(p));
+  }
+  CentredVertices out{fmt::format("  vertex_vectors {{ {},\n", points.size()), 0.5 * (lo + hi)};
+  for (const Vec3& p : points) out.block += "    " + pov_vector(to_pov(p) - out.centre) + ",\n";
+  out.block += "  }\n";
+  return out;
+}
+
 // Each vertex carries its own emissive texture; face_indices name three textures per face, so
 // POV-Ray interpolates the colour across the triangle.
 std::string vertex_colour_objects(const Solution& solution, double exposure) {
@@ -150,10 +170,11 @@ std::string vertex_colour_objects(const Solution& solution, double exposure) {
   for (std::size_t o = 0; o < parts.size(); ++o) {
     const ObjectTriangles& part = parts[o];
     if (part.triangles.empty()) continue;
-    out += fmt::format("// object {}: {}\nmesh2 {{\n  vertex_vectors {{ {},\n", o,
-                       one_line(scene.objects[o].name), part.mesh_vertex.size());
-    for (int v : part.mesh_vertex) out += "    " + pov_vector(to_pov(mesh.positions[v])) + ",\n";
-    out += fmt::format("  }}\n  texture_list {{ {},\n", part.mesh_vertex.size());
+    std::vector<Vec3> points;
+    for (int v : part.mesh_vertex) points.push_back(mesh.positions[v]);
+    const CentredVertices vertices = centred_vertex_vectors(points);
+    out += fmt::format("// object {}: {}\nmesh2 {{\n", o, one_line(scene.objects[o].name)) + vertices.block;
+    out += fmt::format("  texture_list {{ {},\n", part.mesh_vertex.size());
     for (int v : part.mesh_vertex) {
       out += fmt::format(
           "    texture {{ pigment {{ rgb {} }} finish {{ emission 1 diffuse 0 ambient 0 }} }}\n",
@@ -163,7 +184,7 @@ std::string vertex_colour_objects(const Solution& solution, double exposure) {
     for (const auto& t : part.triangles) {
       out += fmt::format("    <{},{},{}>, {},{},{},\n", t[0], t[1], t[2], t[0], t[1], t[2]);
     }
-    out += "  }\n}\n";
+    out += "  }\n  translate " + pov_vector(vertices.centre) + "\n}\n";
   }
   return out;
 }
@@ -201,10 +222,10 @@ std::string lightmap_objects(const Solution& solution, const LightmapAtlas& atla
       for (int c = 1; c + 1 < patch.corner_count; ++c) faces.push_back({first, first + c, first + c + 1});
     }
     if (faces.empty()) continue;
-    out += fmt::format("// object {}: {}\nmesh2 {{\n  vertex_vectors {{ {},\n", lightmap.object,
-                       one_line(scene.objects[lightmap.object].name), vertices.size());
-    for (const Vec3& v : vertices) out += "    " + pov_vector(to_pov(v)) + ",\n";
-    out += fmt::format("  }}\n  uv_vectors {{ {},\n", uvs.size());
+    const CentredVertices centred = centred_vertex_vectors(vertices);
+    out += fmt::format("// object {}: {}\nmesh2 {{\n", lightmap.object, one_line(scene.objects[lightmap.object].name)) +
+           centred.block;
+    out += fmt::format("  uv_vectors {{ {},\n", uvs.size());
     for (const Vec2& uv : uvs) out += fmt::format("    <{:.9g},{:.9g}>,\n", uv.x, uv.y);
     out += fmt::format("  }}\n  face_indices {{ {},\n", faces.size());
     for (const auto& f : faces) out += fmt::format("    <{},{},{}>,\n", f[0], f[1], f[2]);
@@ -212,8 +233,8 @@ std::string lightmap_objects(const Solution& solution, const LightmapAtlas& atla
     for (const auto& f : faces) out += fmt::format("    <{},{},{}>,\n", f[0], f[1], f[2]);
     out += fmt::format(
         "  }}\n  texture {{\n    uv_mapping pigment {{ image_map {{ exr {} interpolate 2 }} }}\n"
-        "    finish {{ emission <{:.9g},{:.9g},{:.9g}> diffuse 0 ambient 0 }}\n  }}\n}}\n",
-        pov_string(lightmap.file), k, k, k);
+        "    finish {{ emission <{:.9g},{:.9g},{:.9g}> diffuse 0 ambient 0 }}\n  }}\n  translate {}\n}}\n",
+        pov_string(lightmap.file), k, k, k, pov_vector(centred.centre));
   }
   return out;
 }
