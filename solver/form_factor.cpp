@@ -1,5 +1,7 @@
 #include "solver/form_factor.h"
 
+#include "solver/polygon.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -8,15 +10,6 @@ namespace penumbra {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-
-// Newell's normal: twice the vector area, valid for any planar polygon whatever its convexity.
-Vec3 vector_area_times_two(const std::vector<Vec3>& polygon) {
-  Vec3 sum(0.0);
-  for (std::size_t i = 0; i < polygon.size(); ++i) {
-    sum += glm::cross(polygon[i], polygon[(i + 1) % polygon.size()]);
-  }
-  return sum;
-}
 
 double polygon_extent(const std::vector<Vec3>& polygon) {
   Vec3 lo = polygon[0], hi = polygon[0];
@@ -53,7 +46,7 @@ std::vector<Vec3> intersect_convex_polygons(const std::vector<Vec3>& a, const st
                                             const Vec3& plane_normal) {
   if (a.size() < 3 || b.size() < 3) return {};
   // Inward edge normals of b need its winding about plane_normal.
-  const double winding = glm::dot(vector_area_times_two(b), plane_normal) >= 0 ? 1.0 : -1.0;
+  const double winding = glm::dot(doubled_vector_area(b), plane_normal) >= 0 ? 1.0 : -1.0;
   std::vector<Vec3> result = a;
   for (std::size_t j = 0; j < b.size() && result.size() >= 3; ++j) {
     const Vec3 edge = b[(j + 1) % b.size()] - b[j];
@@ -67,7 +60,7 @@ std::vector<Vec3> intersect_convex_polygons(const std::vector<Vec3>& a, const st
 
 double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::vector<Vec3>& polygon) {
   if (polygon.size() < 3) return 0.0;
-  const Vec3 area_vector = vector_area_times_two(polygon);
+  const Vec3 area_vector = doubled_vector_area(polygon);
   const double area_vector_length = glm::length(area_vector);
   if (area_vector_length == 0) return 0.0;
   // A point in the polygon's plane sees it edge-on (this includes points on its edges); the

@@ -247,22 +247,18 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
   bounds.k_max = k_max;
   bounds.k_min = k_min;
   bounds.k_mean = k_sum / n;
+  // One direction of the link: `to` gathers from `from` (the kernel is symmetric, so the samples serve both).
+  const auto judge = [&](Element& to, const Patch& to_patch, Element& from) {
+    bounds.source_area = from.area;
+    bounds.receiver_weight = oracle_.weighted() ? weight_bound(to) : 1;
+    bounds.source_brightness = brightness_of(from);
+    bounds.receiver_reflectance = max_channel(scene_.material_of(to_patch).reflectance);
+    return oracle_.judge(bounds);
+  };
   v.forward_carries = EffectPlan::carries_light(scene_, r.patch, s.patch);
   v.backward_carries = EffectPlan::carries_light(scene_, s.patch, r.patch);
-  if (v.forward_carries) {
-    bounds.source_area = s.area;
-    bounds.receiver_weight = oracle_.weighted() ? weight_bound(r) : 1;
-    bounds.source_brightness = brightness_of(s);
-    bounds.receiver_reflectance = max_channel(scene_.material_of(pr).reflectance);
-    v.forward = oracle_.judge(bounds);
-  }
-  if (v.backward_carries) {
-    bounds.source_area = r.area;
-    bounds.receiver_weight = oracle_.weighted() ? weight_bound(s) : 1;
-    bounds.source_brightness = brightness_of(r);
-    bounds.receiver_reflectance = max_channel(scene_.material_of(ps).reflectance);
-    v.backward = oracle_.judge(bounds);
-  }
+  if (v.forward_carries) v.forward = judge(r, pr, s);
+  if (v.backward_carries) v.backward = judge(s, ps, r);
   return v;
 }
 

@@ -2,6 +2,8 @@
 // every error its line and checks the numbers that tinyobjloader would silently read as 0.
 #include "solver/scene.h"
 
+#include "solver/polygon.h"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -51,18 +53,6 @@ Vec3 robust_normalize(const Vec3& v) {
 
 double cross2(const Vec2& a, const Vec2& b, const Vec2& c) {
   return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-}
-
-// Twice the vector area of a polygon (Newell), taken about its mean corner for precision far from 0.
-Vec3 newell_vector(const std::vector<Vec3>& polygon) {
-  Vec3 center(0.0);
-  for (const Vec3& p : polygon) center += p;
-  center /= static_cast<double>(polygon.size());
-  Vec3 sum(0.0);
-  for (std::size_t i = 0; i < polygon.size(); ++i) {
-    sum += glm::cross(polygon[i] - center, polygon[(i + 1) % polygon.size()] - center);
-  }
-  return sum;
 }
 
 // Ear clipping of a polygon given counter-clockwise in 2D; returns corner index triples. Among the
@@ -189,7 +179,7 @@ void Scene::add_polygon(const std::vector<Vec3>& corners, int material, int obje
   }
   const double extent = robust_length(hi - lo);
   const double min_area = kMinRelativeArea * extent * extent;
-  const Vec3 newell = newell_vector(outline);
+  const Vec3 newell = doubled_vector_area(outline);
   const double area = robust_length(newell) / 2;
   if (!std::isfinite(area) || !std::isfinite(extent)) return drop("its coordinates are too large");
   if (!(area > min_area)) return drop("zero area");
@@ -199,7 +189,7 @@ void Scene::add_polygon(const std::vector<Vec3>& corners, int material, int obje
   const auto emit = [&](const std::vector<int>& local) {
     std::vector<Vec3> piece;
     for (int i : local) piece.push_back(outline[i]);
-    const Vec3 piece_newell = newell_vector(piece);
+    const Vec3 piece_newell = doubled_vector_area(piece);
     const double piece_area = robust_length(piece_newell) / 2;
     if (!(piece_area > min_area)) return;
     Patch patch;

@@ -1,5 +1,7 @@
 #include "study/exact_reference.h"
 
+#include "solver/polygon.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -22,19 +24,6 @@ constexpr double kSliverAreaFraction = 1e-14;
 // Visible or hidden form factors below this fraction of the unoccluded one are rounding residue.
 constexpr double kRoundingFraction = 1e-12;
 constexpr std::size_t kMaxInclusionExclusionTerms = std::size_t{1} << 20;
-
-// Newell's vector: twice the vector area of a planar polygon.
-Vec3 doubled_vector_area(const std::vector<Vec3>& polygon) {
-  Vec3 sum(0.0);
-  for (std::size_t i = 0; i < polygon.size(); ++i) {
-    sum += glm::cross(polygon[i], polygon[(i + 1) % polygon.size()]);
-  }
-  return sum;
-}
-
-double polygon_area(const std::vector<Vec3>& polygon) {
-  return 0.5 * glm::length(doubled_vector_area(polygon));
-}
 
 Vec3 unit_normal_of(const std::vector<Vec3>& polygon) {
   const Vec3 doubled = doubled_vector_area(polygon);
