@@ -39,6 +39,10 @@ struct Element {
   // Upper bound of the penumbra weight over this element, computed once (refinement.cpp).
   std::once_flag weight_once;
   double weight_bound = 1;
+  // Whether another surface cuts through this element's interior (a box standing on it, a leg through
+  // it): visibility is discontinuous inside, where samples cannot see it. Computed once (refinement.cpp).
+  std::once_flag crossed_once;
+  bool crossed = false;
 
  private:
   std::once_flag split_once_;

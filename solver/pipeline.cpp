@@ -115,15 +115,30 @@ Solution solve_scene(const Scene& scene, const SolverSettings& settings, Progres
   if (plan.trace_visibility) visibility = std::make_unique<VisibilityOracle>(scene);
   stats.seconds.plan = seconds_since(start);
 
+  // Over budget, refine again coarser: twice the Feps and four times the minimum area (touching
+  // elements refine to the minimum area whatever the Feps), until no element may split at all.
   SolverSettings attempt = settings;
+  double total_area = 0, largest_patch = 0;
+  for (const Patch& p : scene.patches) {
+    total_area += p.area;
+    largest_patch = std::max(largest_patch, p.area);
+  }
+  if (attempt.min_area <= 0) attempt.min_area = 1e-5 * total_area;
   Refined refined;
   for (;;) {
     try {
       refined = refine_and_solve(scene, attempt, plan, *oracle, visibility.get(), progress, stats);
       break;
     } catch (const BudgetExceeded&) {
+      if (attempt.min_area > largest_patch) {
+        attempt.max_links = attempt.memory_budget_mb = 0;
+        warn(stats, progress, "link or memory budget below what the unsubdivided patches need: solving them unsubdivided");
+        continue;
+      }
       attempt.eps *= 2;
-      warn(stats, progress, fmt::format("link or memory budget reached: refining again at Feps {} (coarser)", attempt.eps));
+      attempt.min_area *= 4;
+      warn(stats, progress, fmt::format("link or memory budget reached: refining again coarser (Feps {:g}, minimum area {:.3g})",
+                                        attempt.eps, attempt.min_area));
     }
   }
   if (!refined.solve.converged)

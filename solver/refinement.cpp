@@ -138,6 +138,13 @@ Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementO
   for (const Patch& p : scene_.patches) total_area += p.area;
   min_area_ = settings.min_area > 0 ? settings.min_area : 1e-5 * total_area;
   touch_tolerance_ = 1e-7 * scene_.size();
+  touching_patches_.resize(scene_.patches.size());
+  for (int p = 0; p < hierarchy.patch_count(); ++p)
+    for (int q = p + 1; q < hierarchy.patch_count(); ++q)
+      if (elements_touch(hierarchy.root(p), scene_.patches[p].normal, hierarchy.root(q), scene_.patches[q].normal, touch_tolerance_)) {
+        touching_patches_[p].push_back(q);
+        touching_patches_[q].push_back(p);
+      }
   for (std::size_t i = 0; i < scene_.patches.size(); ++i)
     if (scene_.material_of(scene_.patches[i]).is_emitter()) emitters_.push_back(static_cast<int>(i));
   element_count_ = static_cast<std::size_t>(hierarchy.patch_count());
@@ -155,6 +162,8 @@ double Refiner::kernel(const Vec3& x, const Vec3& nx, const Vec3& y, const Vec3&
 void Refiner::count_link() {
   const std::size_t links = ++link_count_;
   if (budget_.max_links && links > budget_.max_links) throw BudgetExceeded{};
+  // A single pair can refine for seconds: look for Ctrl-C along the way, not only between pairs.
+  if (links % 4096 == 0 && progress_ && progress_->cancelled()) throw Interrupted();
 }
 
 void Refiner::count_split() {
@@ -206,6 +215,37 @@ double Refiner::weight_bound(Element& e) {
     e.weight_bound = bound;
   });
   return e.weight_bound;
+}
+
+// Crossed: another patch meets the element away from its outline. The element shrunk toward its
+// centroid still touches such a patch; a wall that merely shares an edge no longer does.
+bool Refiner::is_crossed(Element& e) {
+  std::call_once(e.crossed_once, [&] {
+    Element inner;
+    inner.corner_count = e.corner_count;
+    Vec3 centre(0.0);
+    for (int i = 0; i < e.corner_count; ++i) centre += e.corners[i] / double(e.corner_count);
+    const double margin = 100 * touch_tolerance_;
+    for (int i = 0; i < e.corner_count; ++i) {
+      const Vec3 to_centre = centre - e.corners[i];
+      const double length = glm::length(to_centre);
+      inner.corners[i] = length > 2 * margin ? e.corners[i] + margin / length * to_centre : centre;
+    }
+    const Vec3& n = scene_.patches[e.patch].normal;
+    for (int q : touching_patches_[e.patch]) {
+      // A face in the element's own plane (a duplicate, an overlap) hides nothing from it.
+      const Patch& other = scene_.patches[q];
+      bool coplanar = std::abs(glm::dot(other.normal, n)) > 1 - 1e-9;
+      for (int i = 0; coplanar && i < other.corner_count; ++i)
+        coplanar = std::abs(glm::dot(other.corners[i] - e.corners[0], n)) <= touch_tolerance_;
+      if (coplanar) continue;
+      if (elements_touch(inner, n, hierarchy_.root(q), other.normal, touch_tolerance_)) {
+        e.crossed = true;
+        break;
+      }
+    }
+  });
+  return e.crossed;
 }
 
 Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
@@ -267,15 +307,24 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   const Vec3& nr = scene_.patches[r.patch].normal;
   const Vec3& ns = scene_.patches[s.patch].normal;
   const bool touching = may_touch && elements_touch(r, nr, s, ns, touch_tolerance_);
-  const bool resolved = v.worst() <= settings_.eps && !touching;
   const bool r_splittable = r.area > min_area_ && r.depth < kMaxDepth;
   const bool s_splittable = s.area > min_area_ && s.depth < kMaxDepth;
-  if (!resolved && (r_splittable || s_splittable)) {
-    Element& larger = (r_splittable && (!s_splittable || r.area >= s.area)) ? r : s;
-    if (larger.is_leaf()) count_split();
-    larger.split();
-    for (auto& child : larger.children) {
-      if (&larger == &r)
+  // Where a surface cuts through a receiver, light may reach one side of the cut and not the other,
+  // which samples cannot tell: such a receiver is split down to the minimum area (the source need
+  // not be), lest light leak under a box or into a table leg.
+  const bool r_cut = visibility_ && v.forward_carries && r_splittable && is_crossed(r);
+  const bool s_cut = visibility_ && v.backward_carries && s_splittable && is_crossed(s);
+  const bool resolved = v.worst() <= settings_.eps && !touching;
+  Element* split = nullptr;
+  if (!resolved && (r_splittable || s_splittable))
+    split = (r_splittable && (!s_splittable || r.area >= s.area)) ? &r : &s;
+  else if (r_cut || s_cut)
+    split = r_cut && (!s_cut || r.area >= s.area) ? &r : &s;
+  if (split) {
+    if (split->is_leaf()) count_split();
+    split->split();
+    for (auto& child : split->children) {
+      if (split == &r)
         refine(*child, s, out, touching);
       else
         refine(r, *child, out, touching);

@@ -57,6 +57,7 @@ class Refiner {
   void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch);
   Verdicts evaluate(Element& r, Element& s);
   double weight_bound(Element& e);
+  bool is_crossed(Element& e);
   double brightness_of(const Element& e) const;
   void count_link();
   void count_split();
@@ -72,6 +73,7 @@ class Refiner {
   double min_area_;
   double touch_tolerance_;
   std::vector<int> emitters_;
+  std::vector<std::vector<int>> touching_patches_;  // per patch, the other patches that touch or cross it
   std::vector<double> patch_brightness_;
   const std::vector<double>* element_brightness_ = nullptr;
   std::atomic<std::uint64_t> rays_{0};

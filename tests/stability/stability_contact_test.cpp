@@ -1,0 +1,194 @@
+// Surfaces in contact (where the kernel is singular and visibility rays start on other surfaces) and
+// the same scene at very different scales, checked against exact form factors.
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "tests/stability/stability_support.h"
+
+namespace penumbra::stability {
+namespace {
+
+constexpr double kM2FormFactor = 0.200043776075;  // reference-data.md, exact
+
+const Patch* first_patch_of(const Scene& scene, int object) {
+  for (const Patch& p : scene.patches)
+    if (p.object == object) return &p;
+  return nullptr;
+}
+
+bool leaf_inside_xz(const Leaf& leaf, double half_width) {
+  for (int i = 0; i < leaf.corner_count; ++i)
+    if (std::abs(leaf.corners[i].x) > half_width + 1e-12 || std::abs(leaf.corners[i].z) > half_width + 1e-12)
+      return false;
+  return true;
+}
+
+// M2 (floor Kd 0.5, wall Ke 1 sharing an edge): mean floor radiosity / Kd is the floor-to-wall form
+// factor, and it converges to the exact value as Feps shrinks, despite the singular shared edge.
+TEST(Contact, M2FloorFormFactorConvergesAsEpsShrinks) {
+  const Scene scene = load_obj(example("m2"));
+  const int floor = object_named(scene, "floor");
+  double previous_error = 1;
+  for (const double eps : {0.02, 0.005, 0.001}) {
+    SolverSettings settings;
+    settings.oracle = "ceb";
+    settings.eps = eps;
+    const Solution s = solve_scene(scene, settings);
+    expect_finite_and_non_negative(s);
+    const double form_factor = s.object_mean_radiosity(floor).r / 0.5;
+    const double error = std::abs(form_factor / kM2FormFactor - 1);
+    EXPECT_LT(error, previous_error) << "eps " << eps << ": F " << form_factor << " (exact " << kM2FormFactor << ")";
+    previous_error = error;
+  }
+  EXPECT_LT(previous_error, 0.01);
+}
+
+// box_on_floor: the box has no bottom and faces out, so the floor under it sees only the backs of its
+// faces and receives no light at all; any radiosity there is light leaking through the contact.
+TEST(Contact, FloorUnderBoxIsDark) {
+  const Scene scene = load_obj(example("box_on_floor"));
+  const Solution s = solve_scene(scene, SolverSettings{});
+  expect_finite_and_non_negative(s);
+  const int floor = object_named(scene, "floor");
+  const Patch* light = first_patch_of(scene, object_named(scene, "light"));
+  ASSERT_NE(light, nullptr);
+  // A floor point in full view of the light (the box's top edge hides it from x < ~1).
+  const double lit = 0.5 * point_to_polygon_form_factor({1.5, 0, 0}, {0, 1, 0}, corners_of(*light));
+  int under = 0;
+  for (const Leaf& leaf : s.leaves) {
+    if (scene.patches[leaf.patch].object != floor || !leaf_inside_xz(leaf, 0.5)) continue;
+    ++under;
+    EXPECT_LT(leaf.radiosity.r, 1e-3 * lit) << "floor leaf at " << centre_of(leaf).x << ", " << centre_of(leaf).z;
+  }
+  EXPECT_GT(under, 0) << "no floor leaf lies wholly under the box";
+}
+
+// leg_through_floor: the post's four sides and top enclose the floor inside its footprint, which
+// therefore receives no light at all, exactly.
+TEST(Contact, FloorInsideLegIsDark) {
+  const Scene scene = load_obj(example("leg_through_floor"));
+  const Solution s = solve_scene(scene, SolverSettings{});
+  expect_finite_and_non_negative(s);
+  const int floor = object_named(scene, "floor");
+  const Patch* light = first_patch_of(scene, object_named(scene, "light"));
+  ASSERT_NE(light, nullptr);
+  const double lit = 0.5 * point_to_polygon_form_factor({1, 0, 1}, {0, 1, 0}, corners_of(*light));
+  int inside = 0;
+  for (const Leaf& leaf : s.leaves) {
+    if (scene.patches[leaf.patch].object != floor || !leaf_inside_xz(leaf, 0.05)) continue;
+    ++inside;
+    EXPECT_LT(leaf.radiosity.r, 1e-3 * lit) << "floor leaf inside the post at " << centre_of(leaf).x << ", "
+                                            << centre_of(leaf).z << " (lit floor " << lit << ")";
+  }
+  EXPECT_GT(inside, 0) << "no floor leaf lies wholly inside the post";
+}
+
+// leg_through_floor: the floor around the post receives the light directly (at most the unoccluded
+// form factor) and light reflected by the other surfaces (at most their largest radiosity, since the
+// form factors of a receiver sum to at most 1). More than that is light created at the contact.
+TEST(Contact, FloorBesideLegIsNoBrighterThanItsUnoccludedBound) {
+  const Scene scene = load_obj(example("leg_through_floor"));
+  const Solution s = solve_scene(scene, SolverSettings{});
+  expect_finite_and_non_negative(s);
+  const int floor = object_named(scene, "floor");
+  const Patch* light = first_patch_of(scene, object_named(scene, "light"));
+  ASSERT_NE(light, nullptr);
+  constexpr double kd = 0.5, half_post = 0.05, strip = 0.15;
+  double brightest_other = 0;
+  for (const Leaf& leaf : s.leaves)
+    if (scene.patches[leaf.patch].object != floor && !scene.material_of(scene.patches[leaf.patch]).is_emitter())
+      brightest_other = std::max(brightest_other, leaf.radiosity.r);
+  int beside = 0;
+  for (const Leaf& leaf : s.leaves) {
+    if (scene.patches[leaf.patch].object != floor || leaf_inside_xz(leaf, half_post)) continue;
+    const Vec3 c = centre_of(leaf);
+    const double outside = std::max(std::abs(c.x), std::abs(c.z)) - half_post;
+    if (outside > strip) continue;
+    ++beside;
+    // The leaf mean of the direct term, so that a large leaf is not held to its centre's value.
+    const double direct = kd * leaf_mean_form_factor(leaf, {0, 1, 0}, corners_of(*light));
+    const double bound = direct + kd * brightest_other;
+    EXPECT_LE(leaf.radiosity.r, bound * 1.01 + 1e-12)
+        << "floor leaf at " << c.x << ", " << c.z << " (" << outside << " from the post): direct " << direct
+        << ", reflected at most " << kd * brightest_other;
+  }
+  EXPECT_GT(beside, 0);
+}
+
+// Writes `name` with every vertex coordinate multiplied by scale, beside its MTL.
+fs::path scaled_copy(const std::string& name, double scale, const TempDir& dir) {
+  const fs::path source = example(name);
+  std::istringstream in(read_text(source));
+  std::ostringstream out;
+  out.precision(17);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("v ", 0) == 0) {
+      std::istringstream words(line.substr(2));
+      double x, y, z;
+      words >> x >> y >> z;
+      out << "v " << x * scale << ' ' << y * scale << ' ' << z * scale << '\n';
+    } else {
+      out << line << '\n';
+    }
+  }
+  std::ostringstream folder_name;
+  folder_name << name << "_scale_" << scale;
+  const fs::path folder = dir.path() / folder_name.str();
+  fs::create_directories(folder);
+  fs::copy_file(source.parent_path() / (name + ".mtl"), folder / (name + ".mtl"));
+  std::ofstream(folder / (name + ".obj"), std::ios::binary) << out.str();
+  return folder / (name + ".obj");
+}
+
+// Per scale, each object's mean radiosity (red), solved at Feps 0.05.
+std::vector<std::vector<double>> means_at_scales(const std::string& name, const std::vector<double>& scales,
+                                                 const TempDir& dir) {
+  SolverSettings settings;
+  settings.eps = 0.05;
+  std::vector<std::vector<double>> means;
+  for (const double scale : scales) {
+    const Scene scene = load_obj(scaled_copy(name, scale, dir));
+    const Solution s = solve_scene(scene, settings);
+    expect_finite_and_non_negative(s);
+    std::vector<double> m;
+    for (std::size_t o = 0; o < scene.objects.size(); ++o) m.push_back(s.object_mean_radiosity(static_cast<int>(o)).r);
+    means.push_back(m);
+  }
+  return means;
+}
+
+// Radiosity is invariant under scaling the scene: every tolerance in space is relative to its size.
+// Scaling by a power of two changes no bit of the mantissas, so the results must agree to rounding.
+TEST(Scale, PowerOfTwoScalesGiveTheSameRadiosity) {
+  const TempDir dir;
+  for (const std::string name : {"m3", "box_on_floor"}) {
+    const std::vector<std::vector<double>> means = means_at_scales(name, {0x1p-10, 1.0, 0x1p10}, dir);
+    for (std::size_t o = 0; o < means[1].size(); ++o) {
+      EXPECT_NEAR(means[0][o], means[1][o], 1e-12 * means[1][o]) << name << " object " << o << " at scale 2^-10";
+      EXPECT_NEAR(means[2][o], means[1][o], 1e-12 * means[1][o]) << name << " object " << o << " at scale 2^10";
+    }
+  }
+}
+
+// Scales of 1e-3 and 1e3 round every coordinate differently, which can flip a few refinement
+// decisions (a link accepted or split) where the oracle's bound sits right at Feps; the means still
+// agree closely because each such link carries at most about Feps of the light.
+TEST(Scale, DecimalScalesAgreeWithinRefinementNoise) {
+  const TempDir dir;
+  for (const std::string name : {"m3", "box_on_floor"}) {
+    const std::vector<std::vector<double>> means = means_at_scales(name, {1e-3, 1.0, 1e3}, dir);
+    for (std::size_t o = 0; o < means[1].size(); ++o) {
+      EXPECT_NEAR(means[0][o], means[1][o], 1e-3 * means[1][o]) << name << " object " << o << " at scale 1e-3";
+      EXPECT_NEAR(means[2][o], means[1][o], 1e-3 * means[1][o]) << name << " object " << o << " at scale 1e3";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace penumbra::stability

@@ -1,0 +1,89 @@
+// Reflectance near one: closed unit cubes whose exact radiosity is known (shared/reference-data.md).
+// As rho -> 1 every error in the form factors' sum is amplified by rho/(1-rho) and the solve needs
+// many sweeps, so these are the scenes where energy gain or a slow stopping rule shows.
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "tests/stability/stability_support.h"
+
+namespace penumbra::stability {
+namespace {
+
+// The unit cube [0,1]^3 with every face facing inward, each face its own object: top, bottom, sides.
+Scene unit_cube(double reflectance, double top_emission, double other_emission) {
+  SceneBuilder b;
+  const int top_material = b.material("top", Rgb(reflectance), Rgb(top_emission));
+  const int other_material = b.material("other", Rgb(reflectance), Rgb(other_emission));
+  b.horizontal_rectangle(0, 1, 0, 1, 1, false, top_material, b.object("top"));
+  b.horizontal_rectangle(0, 1, 0, 1, 0, true, other_material, b.object("bottom"));
+  b.polygon({{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, other_material, b.object("side_x0"));
+  b.polygon({{1, 0, 1}, {1, 1, 1}, {1, 1, 0}, {1, 0, 0}}, other_material, b.object("side_x1"));
+  b.polygon({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, other_material, b.object("side_z0"));
+  b.polygon({{0, 1, 1}, {1, 1, 1}, {1, 0, 1}, {0, 0, 1}}, other_material, b.object("side_z1"));
+  return b.finish();
+}
+
+// Coarse enough for the thousands of sweeps rho = 0.999 needs; the exact answer does not depend on
+// the mesh, so a coarse hierarchy must reproduce it too.
+SolverSettings furnace_settings(int max_iterations) {
+  SolverSettings s;
+  s.eps = 0.05;
+  s.min_area = 2e-3;
+  s.tol = 1e-5;
+  s.max_iterations = max_iterations;
+  return s;
+}
+
+struct FurnaceCase {
+  double reflectance;
+  int gauss_seidel_sweeps;  // reference-data.md: Gauss-Seidel sweeps to 1e-6 relative error
+};
+
+class ClosedFurnace : public ::testing::TestWithParam<FurnaceCase> {};
+
+// Every face emits 1 and reflects rho: B = 1/(1-rho) exactly on every leaf, within twice the
+// reference sweep count (reaching max_iterations leaves converged unset and warns).
+TEST_P(ClosedFurnace, EveryLeafIsEmissionOverOneMinusReflectance) {
+  const FurnaceCase c = GetParam();
+  const Scene scene = unit_cube(c.reflectance, 1, 1);
+  const Solution s = solve_scene(scene, furnace_settings(2 * c.gauss_seidel_sweeps));
+  expect_finite_and_non_negative(s);
+  const double exact = 1 / (1 - c.reflectance);
+  EXPECT_LT(s.stats.iterations, 2 * c.gauss_seidel_sweeps) << "the solve did not meet --tol within the bound";
+  double worst = 0;
+  for (const Leaf& leaf : s.leaves) worst = std::max(worst, std::abs(leaf.radiosity.r / exact - 1));
+  EXPECT_LT(worst, 0.01) << "rho " << c.reflectance << ": exact B " << exact << ", the worst leaf is off by "
+                         << 100 * worst << "%; mean of top "
+                         << s.object_mean_radiosity(object_named(scene, "top")).r;
+}
+
+INSTANTIATE_TEST_SUITE_P(NearOne, ClosedFurnace,
+                         ::testing::Values(FurnaceCase{0.99, 687}, FurnaceCase{0.999, 6904}),
+                         [](const auto& info) { return info.index == 0 ? std::string("rho0_99") : std::string("rho0_999"); });
+
+// Only the top emits (E = 1), every face reflects 0.99. reference-data.md's values solve the six-patch
+// system (one radiosity per face, exact patch-to-patch form factors), not face means of the continuous
+// solution (which differ by several percent: B varies over each face), so no element may split here
+// (min_area above a face's area) and 1024 samples per link make the six-patch form factors near exact.
+TEST(CubeTopEmitter, ReflectanceNinetyNineHundredthsMatchesExactValues) {
+  const Scene scene = unit_cube(0.99, 1, 0);
+  SolverSettings settings = furnace_settings(2 * 687);
+  settings.min_area = 2;
+  settings.samples = 1024;
+  const Solution s = solve_scene(scene, settings);
+  ASSERT_EQ(s.leaves.size(), 6u);
+  expect_finite_and_non_negative(s);
+  EXPECT_LT(s.stats.iterations, 2 * 687);
+  const std::vector<std::pair<std::string, double>> exact = {
+      {"top", 17.36227},     {"bottom", 16.52743},  {"side_x0", 16.52758},
+      {"side_x1", 16.52758}, {"side_z0", 16.52758}, {"side_z1", 16.52758}};
+  for (const auto& [name, value] : exact) {
+    const double got = s.object_mean_radiosity(object_named(scene, name)).r;
+    EXPECT_NEAR(got / value, 1, 0.01) << name << ": exact " << value << ", got " << got;
+  }
+}
+
+}  // namespace
+}  // namespace penumbra::stability
