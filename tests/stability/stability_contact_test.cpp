@@ -49,45 +49,34 @@ TEST(Contact, M2FloorFormFactorConvergesAsEpsShrinks) {
   EXPECT_LT(previous_error, 0.01);
 }
 
-// box_on_floor: the box has no bottom and faces out, so the floor under it sees only the backs of its
-// faces and receives no light at all; any radiosity there is light leaking through the contact.
-TEST(Contact, FloorUnderBoxIsDark) {
-  const Scene scene = load_obj(example("box_on_floor"));
+// The floor leaves wholly inside |x|, |z| < half_width must stay dark: below 1e-3 of the exact direct
+// radiosity at a floor point in full view of the light.
+void expect_dark_floor_inside(const std::string& name, double half_width, const Vec3& lit_point) {
+  const Scene scene = load_obj(example(name));
   const Solution s = solve_scene(scene, SolverSettings{});
   expect_finite_and_non_negative(s);
   const int floor = object_named(scene, "floor");
   const Patch* light = first_patch_of(scene, object_named(scene, "light"));
   ASSERT_NE(light, nullptr);
-  // A floor point in full view of the light (the box's top edge hides it from x < ~1).
-  const double lit = 0.5 * point_to_polygon_form_factor({1.5, 0, 0}, {0, 1, 0}, corners_of(*light));
-  int under = 0;
+  const double lit = 0.5 * point_to_polygon_form_factor(lit_point, {0, 1, 0}, corners_of(*light));
+  int inside = 0;
   for (const Leaf& leaf : s.leaves) {
-    if (scene.patches[leaf.patch].object != floor || !leaf_inside_xz(leaf, 0.5)) continue;
-    ++under;
-    EXPECT_LT(leaf.radiosity.r, 1e-3 * lit) << "floor leaf at " << centre_of(leaf).x << ", " << centre_of(leaf).z;
+    if (scene.patches[leaf.patch].object != floor || !leaf_inside_xz(leaf, half_width)) continue;
+    ++inside;
+    EXPECT_LT(leaf.radiosity.r, 1e-3 * lit) << name << ": floor leaf at " << centre_of(leaf).x << ", "
+                                            << centre_of(leaf).z << " (lit floor " << lit << ")";
   }
-  EXPECT_GT(under, 0) << "no floor leaf lies wholly under the box";
+  EXPECT_GT(inside, 0) << name << ": no floor leaf lies wholly inside";
 }
+
+// box_on_floor: the box has no bottom and faces out, so the floor under it sees only the backs of its
+// faces and receives no light at all; any radiosity there is light leaking through the contact. The
+// lit point is in full view of the light (the box's top edge hides it from x < ~1).
+TEST(Contact, FloorUnderBoxIsDark) { expect_dark_floor_inside("box_on_floor", 0.5, {1.5, 0, 0}); }
 
 // leg_through_floor: the post's four sides and top enclose the floor inside its footprint, which
 // therefore receives no light at all, exactly.
-TEST(Contact, FloorInsideLegIsDark) {
-  const Scene scene = load_obj(example("leg_through_floor"));
-  const Solution s = solve_scene(scene, SolverSettings{});
-  expect_finite_and_non_negative(s);
-  const int floor = object_named(scene, "floor");
-  const Patch* light = first_patch_of(scene, object_named(scene, "light"));
-  ASSERT_NE(light, nullptr);
-  const double lit = 0.5 * point_to_polygon_form_factor({1, 0, 1}, {0, 1, 0}, corners_of(*light));
-  int inside = 0;
-  for (const Leaf& leaf : s.leaves) {
-    if (scene.patches[leaf.patch].object != floor || !leaf_inside_xz(leaf, 0.05)) continue;
-    ++inside;
-    EXPECT_LT(leaf.radiosity.r, 1e-3 * lit) << "floor leaf inside the post at " << centre_of(leaf).x << ", "
-                                            << centre_of(leaf).z << " (lit floor " << lit << ")";
-  }
-  EXPECT_GT(inside, 0) << "no floor leaf lies wholly inside the post";
-}
+TEST(Contact, FloorInsideLegIsDark) { expect_dark_floor_inside("leg_through_floor", 0.05, {1, 0, 1}); }
 
 // leg_through_floor: the floor around the post receives the light directly (at most the unoccluded
 // form factor) and light reflected by the other surfaces (at most their largest radiosity, since the
