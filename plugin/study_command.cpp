@@ -132,13 +132,14 @@ fs::path cache_directory(const StudyOptions& o) {
 }
 
 // The converged reference (CEB at a tiny Feps and minimum area), cached by the scene's bytes (OBJ and
-// every MTL beside it) and the settings, since it is the slowest run by far.
+// every MTL beside it), the settings and the penumbra executable's own bytes (another solver, another
+// reference), since it is the slowest run by far.
 std::vector<Rgb> converged_reference(const StudyOptions& o, const Scene& scene, const ReceiverGrid& grid, const fs::path& work,
                                      const fs::path& probes, ProgressDisplay& progress, std::string* description) {
   double total_area = 0;
   for (const Patch& p : scene.patches) total_area += p.area;
   const double min_area = 1e-7 * total_area;
-  std::string key_text = file_bytes(o.scene);
+  std::string key_text = file_bytes(self_executable()) + file_bytes(o.scene);
   for (const auto& entry : fs::directory_iterator(fs::path(o.scene).parent_path().empty() ? "." : fs::path(o.scene).parent_path()))
     if (entry.path().extension() == ".mtl") key_text += file_bytes(entry.path());
   key_text += fmt::format("|{}|{}|{}|{}|{}|{}", scene.objects[grid.receiver_object].name, grid.n, o.converged_eps, min_area, o.samples, o.lower_bound);
