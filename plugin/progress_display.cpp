@@ -119,7 +119,7 @@ void ProgressDisplay::done(const std::string& outdir, double seconds) {
   if (style_ == ProgressStyle::json)
     emit_json({{"event", "done"}, {"outdir", outdir}, {"seconds", seconds}});
   else
-    std::fprintf(stderr, "baked in %.2fs: results in %s\n", seconds, outdir.c_str());
+    std::fprintf(stderr, "done in %.2fs: results in %s\n", seconds, outdir.c_str());
 }
 
 }  // namespace penumbra

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -254,6 +255,7 @@ void setup_study(CLI::App& app, StudyOptions& o) {
 }
 
 int run_study(const StudyOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
   ProgressDisplay progress(parse_progress_style(o.progress));
   for (const std::string& name : o.oracles) make_oracle(name);
   for (double e : o.eps)
@@ -372,7 +374,7 @@ int run_study(const StudyOptions& o) {
   if (plot.exit_code != 0) throw Error("plotting failed: " + last_line(plot_log));
   fs::remove(plot_log);
   stage.commit();
-  progress.done(o.outdir, 0);
+  progress.done(o.outdir, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   return 0;
 }
 

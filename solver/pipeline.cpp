@@ -146,7 +146,7 @@ Solution solve_scene(const Scene& scene, const SolverSettings& settings, Progres
                                       refined.solve.iterations, refined.solve.residual));
   stats.eps = attempt.eps;
   stats.links = refined.links.size();
-  stats.rays = refined.rays + (visibility ? 0 : 0);
+  stats.rays = refined.rays;
   stats.iterations = refined.solve.iterations;
   stats.residual = refined.solve.residual;
 
