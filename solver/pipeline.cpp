@@ -118,12 +118,9 @@ Solution solve_scene(const Scene& scene, const SolverSettings& settings, Progres
   // Over budget, refine again coarser: twice the Feps and four times the minimum area (touching
   // elements refine to the minimum area whatever the Feps), until no element may split at all.
   SolverSettings attempt = settings;
-  double total_area = 0, largest_patch = 0;
-  for (const Patch& p : scene.patches) {
-    total_area += p.area;
-    largest_patch = std::max(largest_patch, p.area);
-  }
-  if (attempt.min_area <= 0) attempt.min_area = 1e-5 * total_area;
+  double largest_patch = 0;
+  for (const Patch& p : scene.patches) largest_patch = std::max(largest_patch, p.area);
+  attempt.min_area = effective_min_area(scene, settings);
   Refined refined;
   for (;;) {
     try {

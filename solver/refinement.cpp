@@ -98,6 +98,13 @@ bool elements_touch(const Element& a, const Vec3& na, const Element& b, const Ve
 
 }  // namespace
 
+double effective_min_area(const Scene& scene, const SolverSettings& settings) {
+  if (settings.min_area > 0) return settings.min_area;
+  double total_area = 0;
+  for (const Patch& p : scene.patches) total_area += p.area;
+  return 1e-5 * total_area;
+}
+
 std::vector<std::pair<int, int>> initial_pairs(const Scene& scene) {
   const double tolerance = 1e-9 * scene.size();
   std::vector<std::pair<int, int>> pairs;
@@ -134,12 +141,11 @@ Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementO
       visibility_(visibility),
       progress_(progress),
       budget_(budget) {
-  double total_area = 0;
-  for (const Patch& p : scene_.patches) total_area += p.area;
-  min_area_ = settings.min_area > 0 ? settings.min_area : 1e-5 * total_area;
+  min_area_ = effective_min_area(scene_, settings);
   touch_tolerance_ = 1e-7 * scene_.size();
+  // Crossing matters only for what rays can see; without visibility no receiver is ever cut.
   touching_patches_.resize(scene_.patches.size());
-  for (int p = 0; p < hierarchy.patch_count(); ++p)
+  for (int p = 0; visibility_ && p < hierarchy.patch_count(); ++p)
     for (int q = p + 1; q < hierarchy.patch_count(); ++q)
       if (elements_touch(hierarchy.root(p), scene_.patches[p].normal, hierarchy.root(q), scene_.patches[q].normal, touch_tolerance_)) {
         touching_patches_[p].push_back(q);

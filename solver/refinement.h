@@ -81,6 +81,9 @@ class Refiner {
   std::atomic<std::size_t> element_count_{0};
 };
 
+// The minimum element area in force: settings.min_area, or 1e-5 of the scene's total area when 0.
+double effective_min_area(const Scene& scene, const SolverSettings& settings);
+
 // Patch pairs that face each other and between which light can pass, p < q, in a fixed order.
 std::vector<std::pair<int, int>> initial_pairs(const Scene& scene);
 
