@@ -24,11 +24,12 @@ bool in_front(const Patch& p, const Patch& of, double tolerance) {
   return false;
 }
 
-// The part of the emitter in front of x's tangent plane, and x in front of the emitter, can light x.
-bool can_light(const Patch& emitter, const Vec3& x, const Vec3& n) {
-  if (glm::dot(x - emitter.corners[0], emitter.normal) <= 0) return false;
+// The part of the emitter in front of x's tangent plane, and x in front of the emitter, can light x;
+// beyond a tolerance, so that an emitter edge-on to x's plane lights it at no scale.
+bool can_light(const Patch& emitter, const Vec3& x, const Vec3& n, double tolerance) {
+  if (glm::dot(x - emitter.corners[0], emitter.normal) <= tolerance) return false;
   for (int i = 0; i < emitter.corner_count; ++i)
-    if (glm::dot(emitter.corners[i] - x, n) > 0) return true;
+    if (glm::dot(emitter.corners[i] - x, n) > tolerance) return true;
   return false;
 }
 
@@ -95,6 +96,10 @@ bool elements_touch(const Element& a, const Vec3& na, const Element& b, const Ve
     if (segment_meets_polygon(b.corners[j], b.corners[(j + 1) % b.corner_count], a, na, tolerance)) return true;
   return false;
 }
+
+// Whether a is smaller than b beyond rounding. Equal elements (the two sides of M2, a floor quarter and
+// a box side) must tie the same way at any scale, or the tree's shape would depend on the units.
+bool clearly_smaller(const Element& a, const Element& b) { return a.area < b.area * (1 - 1e-9); }
 
 }  // namespace
 
@@ -200,7 +205,7 @@ double Refiner::weight_bound(Element& e) {
       bool below_half = false, above_half = false;
       for (const auto& [u, v] : points) {
         const Vec3 x = e.point(u, v);
-        if (!can_light(light, x, n)) continue;
+        if (!can_light(light, x, n, touch_tolerance_)) continue;
         const auto targets_uv = stratified_unit_square(kWeightRaysPerPoint, rng);
         Vec3 from[kWeightRaysPerPoint], to[kWeightRaysPerPoint];
         bool visible[kWeightRaysPerPoint];
@@ -262,6 +267,8 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
   const auto ruv = stratified_unit_square(n, rng);
   const auto suv = stratified_unit_square(n, rng);
   Verdicts v;
+  v.forward_carries = EffectPlan::carries_light(scene_, r.patch, s.patch);
+  v.backward_carries = EffectPlan::carries_light(scene_, s.patch, r.patch);
   v.receiver_points.resize(n);
   v.source_points.resize(n);
   for (int i = 0; i < n; ++i) {
@@ -301,8 +308,6 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
     bounds.receiver_reflectance = max_channel(scene_.material_of(to_patch).reflectance);
     return oracle_.judge(bounds);
   };
-  v.forward_carries = EffectPlan::carries_light(scene_, r.patch, s.patch);
-  v.backward_carries = EffectPlan::carries_light(scene_, s.patch, r.patch);
   if (v.forward_carries) v.forward = judge(r, pr, s);
   if (v.backward_carries) v.backward = judge(s, ps, r);
   return v;
@@ -323,9 +328,9 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   const bool resolved = v.worst() <= settings_.eps && !touching;
   Element* split = nullptr;
   if (!resolved && (r_splittable || s_splittable))
-    split = (r_splittable && (!s_splittable || r.area >= s.area)) ? &r : &s;
+    split = (r_splittable && (!s_splittable || !clearly_smaller(r, s))) ? &r : &s;
   else if (r_cut || s_cut)
-    split = r_cut && (!s_cut || r.area >= s.area) ? &r : &s;
+    split = r_cut && (!s_cut || !clearly_smaller(r, s)) ? &r : &s;
   if (split) {
     if (split->is_leaf()) count_split();
     split->split();

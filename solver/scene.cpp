@@ -477,10 +477,17 @@ Scene load_obj(const std::filesystem::path& path) {
   // then never searches paths of its own, and every material is known to every `usemtl`.
   std::vector<MtlEntry> entries;
   std::string mtl_text;
+  // The first line whose material fell back to the default: with no emitter left, it is the likely why.
+  int defaulted_line = 0;
+  std::string defaulted_why;
   for (const NamedLine& library : index.mtllib) {
     const std::filesystem::path mtl_path = path.parent_path() / library.name;
     std::error_code error;
     if (!std::filesystem::is_regular_file(mtl_path, error)) {
+      if (defaulted_why.empty()) {
+        defaulted_line = library.line;
+        defaulted_why = fmt::format("material library '{}' was not found", library.name);
+      }
       scene.warnings.push_back(
           located(scene.path, library.line,
                   fmt::format("material library '{}' not found: its materials are replaced "
@@ -522,6 +529,10 @@ Scene load_obj(const std::filesystem::path& path) {
     if (!known && face.usemtl >= 0 && !usemtl_warned[face.usemtl]) {
       usemtl_warned[face.usemtl] = true;
       const NamedLine& use = index.usemtl[face.usemtl];
+      if (defaulted_why.empty()) {
+        defaulted_line = use.line;
+        defaulted_why = fmt::format("material '{}' is not defined", use.name);
+      }
       scene.warnings.push_back(
           located(scene.path, use.line,
                   fmt::format("material '{}' is not defined in any material library read so "
@@ -586,6 +597,11 @@ Scene load_obj(const std::filesystem::path& path) {
 
   scene.update_bounds();
   if (scene.patches.empty()) throw NothingToBake(scene.path, 0, "no surface with area: nothing to bake");
+  if (!scene.has_emitter() && !defaulted_why.empty())
+    throw NothingToBake(scene.path, defaulted_line,
+                        fmt::format("no emitter (no material with Ke > 0): nothing to bake; {}, so faces "
+                                    "have the default material, which emits nothing",
+                                    defaulted_why));
   if (!scene.has_emitter())
     throw NothingToBake(scene.path, 0, "no emitter (no material with Ke > 0): nothing to bake");
   return scene;

@@ -35,7 +35,8 @@ void enable_flush_to_zero() {
   _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
 }
 
-VisibilityOracle::VisibilityOracle(const Scene& scene) : offset_(1e-5 * scene.size()) {
+VisibilityOracle::VisibilityOracle(const Scene& scene)
+    : centre_(0.5 * (scene.bounds_min + scene.bounds_max)), size_(scene.size() > 0 ? scene.size() : 1.0) {
   device_ = rtcNewDevice("threads=1");
   if (!device_) throw Error("Embree: cannot create a device");
   rtcSetDeviceErrorFunction(device_, record_embree_error, nullptr);
@@ -54,7 +55,8 @@ VisibilityOracle::VisibilityOracle(const Scene& scene) : offset_(1e-5 * scene.si
     for (int i = 1; i + 1 < p.corner_count; ++i, ++t) {
       const Vec3 corners[3] = {p.corners[0], p.corners[i], p.corners[i + 1]};
       for (int j = 0; j < 3; ++j) {
-        for (int a = 0; a < 3; ++a) vertices[9 * t + 3 * j + a] = static_cast<float>(corners[j][a]);
+        const Vec3 local = to_local(corners[j]);
+        for (int a = 0; a < 3; ++a) vertices[9 * t + 3 * j + a] = static_cast<float>(local[a]);
         indices[3 * t + j] = static_cast<unsigned>(3 * t + j);
       }
     }
@@ -87,8 +89,8 @@ void VisibilityOracle::visible(const Vec3* from, const Vec3& from_normal, const 
       rays.mask[i] = rays.id[i] = rays.flags[i] = 0;
       continue;
     }
-    const Vec3 origin = from[i] + offset_ * from_normal;
-    const Vec3 target = to[i] + offset_ * to_normal;
+    const Vec3 origin = to_local(from[i]) + kOffset * from_normal;
+    const Vec3 target = to_local(to[i]) + kOffset * to_normal;
     const Vec3 direction = target - origin;
     const double length = glm::length(direction);
     rays.org_x[i] = static_cast<float>(origin.x);
@@ -98,7 +100,7 @@ void VisibilityOracle::visible(const Vec3* from, const Vec3& from_normal, const 
     rays.dir_y[i] = static_cast<float>(direction.y);
     rays.dir_z[i] = static_cast<float>(direction.z);
     // The direction spans the segment, so t runs 0..1; stop short of both ends by the offset.
-    const double margin = length > 0 ? offset_ / length : 0.5;
+    const double margin = length > 0 ? kOffset / length : 0.5;
     rays.tnear[i] = static_cast<float>(std::min(margin, 0.5));
     rays.tfar[i] = static_cast<float>(std::max(1 - margin, 0.5));
     rays.time[i] = 0;

@@ -26,9 +26,15 @@ class VisibilityOracle {
   std::uint64_t rays_cast() const { return rays_.load(std::memory_order_relaxed); }
 
  private:
+  // Embree traces in float. Rays and triangles are handed over in the scene's own frame (centred on
+  // its bounds, unit size), so that a scene scaled by any factor rounds to the same floats.
+  static constexpr double kOffset = 1e-5;  // end points are lifted this far off their surfaces
+  Vec3 to_local(const Vec3& p) const { return (p - centre_) / size_; }
+
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
-  double offset_;
+  Vec3 centre_;
+  double size_;
   mutable std::atomic<std::uint64_t> rays_{0};
 };
 

@@ -54,15 +54,18 @@ class BadInput : public ::testing::Test {
     const fs::path scene = dir_.write("scene.obj", obj);
     expect_run_failure(quoted(scene), code, where);
   }
-  void expect_run_failure(const std::string& scene_and_options, int code, const std::string& where) {
+  // Returns the one error line (empty when there was not exactly one).
+  std::string expect_run_failure(const std::string& scene_and_options, int code, const std::string& where) {
     const CommandResult r =
         run_cli("bake " + scene_and_options + " -o " + quoted(dir_.path() / "out") + " --progress plain", dir_.path());
     EXPECT_EQ(r.exit_code, code) << r.err;
+    EXPECT_FALSE(fs::exists(dir_.path() / "out"));
     const std::vector<std::string> errors = error_lines(r.err);
-    ASSERT_EQ(errors.size(), 1u) << r.err;
+    EXPECT_EQ(errors.size(), 1u) << r.err;
+    if (errors.size() != 1) return "";
     EXPECT_TRUE(contains(errors[0], "penumbra: error: ")) << errors[0];
     EXPECT_TRUE(contains(errors[0], where)) << "expected '" << where << "' in: " << errors[0];
-    EXPECT_FALSE(fs::exists(dir_.path() / "out"));
+    return errors[0];
   }
   std::string scene_path() const { return (dir_.path() / "scene.obj").string(); }
 
@@ -128,6 +131,14 @@ TEST_F(BadInput, MissingMtlWarnsAndBakesWithDefaults) {
   EXPECT_TRUE(contains(r.err, "absent.mtl")) << r.err;
   EXPECT_TRUE(error_lines(r.err).empty()) << r.err;
   EXPECT_TRUE(fs::exists(dir_.path() / "out" / "stats.json"));
+}
+
+// When the missing MTL is why nothing emits, the one error line says so, at the mtllib line.
+TEST_F(BadInput, MissingMtlThatLeavesNoEmitterIsNamedInTheError) {
+  const std::string obj = "mtllib absent.mtl\nusemtl lamp\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n";
+  const fs::path scene = dir_.write("scene.obj", obj);
+  const std::string error = expect_run_failure(quoted(scene), 4, scene.string() + ":1: ");
+  EXPECT_TRUE(contains(error, "nothing to bake") && contains(error, "'absent.mtl' was not found")) << error;
 }
 
 TEST_F(BadInput, BadOptions) {

@@ -165,16 +165,16 @@ TEST(Scale, PowerOfTwoScalesGiveTheSameRadiosity) {
   }
 }
 
-// Scales of 1e-3 and 1e3 round every coordinate differently, which can flip a few refinement
-// decisions (a link accepted or split) where the oracle's bound sits right at Feps; the means still
-// agree closely because each such link carries at most about Feps of the light.
-TEST(Scale, DecimalScalesAgreeWithinRefinementNoise) {
+// Scales of 1e-3 and 1e3 round every coordinate differently. Decisions that used to hang on that
+// rounding (which of two equal elements to split, whether an edge-on emitter can light a face) now
+// hold at any scale, so what remains is rounding.
+TEST(Scale, DecimalScalesGiveTheSameRadiosity) {
   const TempDir dir;
-  for (const std::string name : {"m3", "box_on_floor"}) {
+  for (const std::string name : {"m2", "m3", "box_on_floor"}) {
     const std::vector<std::vector<double>> means = means_at_scales(name, {1e-3, 1.0, 1e3}, dir);
     for (std::size_t o = 0; o < means[1].size(); ++o) {
-      EXPECT_NEAR(means[0][o], means[1][o], 1e-3 * means[1][o]) << name << " object " << o << " at scale 1e-3";
-      EXPECT_NEAR(means[2][o], means[1][o], 1e-3 * means[1][o]) << name << " object " << o << " at scale 1e3";
+      EXPECT_NEAR(means[0][o], means[1][o], 1e-6 * means[1][o]) << name << " object " << o << " at scale 1e-3";
+      EXPECT_NEAR(means[2][o], means[1][o], 1e-6 * means[1][o]) << name << " object " << o << " at scale 1e3";
     }
   }
 }
