@@ -259,6 +259,23 @@ bool Refiner::is_crossed(Element& e) {
   return e.crossed;
 }
 
+// Samples only estimate the kernel's range. Seen from the centre c of `from`, the exact mean of the
+// unoccluded kernel over `to` is F(c -> to) / A_to (Lambert); the samples' mean from c and that exact
+// mean both lie between the kernel's extremes, so their difference is a range the kernel must have.
+// It exceeds the sampled range where the samples miss a peak: a large surface close by, or an
+// emitter seen through a small opening.
+double Refiner::unsampled_kernel_range(const Element& from, const Vec3& from_normal, const Element& to,
+                                       const Vec3& to_normal, const std::vector<Vec3>& to_points) const {
+  Vec3 centre(0.0);
+  for (int i = 0; i < from.corner_count; ++i) centre += from.corners[i] / double(from.corner_count);
+  // Lambert's formula sees a polygon from either side, but the kernel is 0 behind it.
+  if (glm::dot(centre - to.corners[0], to_normal) <= 0) return 0.0;
+  double sampled_sum = 0;
+  for (const Vec3& y : to_points) sampled_sum += kernel(centre, from_normal, y, to_normal);
+  const double exact_mean = point_to_polygon_form_factor(centre, from_normal, to.polygon()) / to.area;
+  return std::abs(exact_mean - sampled_sum / static_cast<double>(to_points.size()));
+}
+
 Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
   const int n = settings_.samples;
   const Patch& pr = scene_.patches[r.patch];
@@ -310,6 +327,15 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
   };
   if (v.forward_carries) v.forward = judge(r, pr, s);
   if (v.backward_carries) v.backward = judge(s, ps, r);
+  // The kernel is symmetric: a range found from either side holds for both directions. It widens the
+  // bound only; the estimate stays the oracle's, so samples that all saw a blocker still carry nothing.
+  const double range = std::max(unsampled_kernel_range(r, pr.normal, s, ps.normal, v.source_points),
+                                unsampled_kernel_range(s, ps.normal, r, pr.normal, v.receiver_points));
+  if (k_max - k_min < range) {
+    bounds.k_max = k_min + range;
+    if (v.forward_carries) v.forward.bound = std::max(v.forward.bound, judge(r, pr, s).bound);
+    if (v.backward_carries) v.backward.bound = std::max(v.backward.bound, judge(s, ps, r).bound);
+  }
   return v;
 }
 
