@@ -329,6 +329,8 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
   if (v.backward_carries) v.backward = judge(s, ps, r);
   // The kernel is symmetric: a range found from either side holds for both directions. It widens the
   // bound only; the estimate stays the oracle's, so samples that all saw a blocker still carry nothing.
+  // Only a link about to be accepted needs it: a wider bound cannot undo a split.
+  if (v.worst() > settings_.eps) return v;
   const double range = std::max(unsampled_kernel_range(r, pr.normal, s, ps.normal, v.source_points),
                                 unsampled_kernel_range(s, ps.normal, r, pr.normal, v.receiver_points));
   if (k_max - k_min < range) {
