@@ -110,8 +110,8 @@ TEST(Contact, FloorBesideLegIsNoBrighterThanItsUnoccludedBound) {
   EXPECT_GT(beside, 0);
 }
 
-// Writes `name` with every vertex coordinate multiplied by scale, beside its MTL.
-fs::path scaled_copy(const std::string& name, double scale, const TempDir& dir) {
+// Writes `name` with every vertex v moved to scale * v + shift, beside its MTL.
+fs::path moved_copy(const std::string& name, double scale, double shift, const TempDir& dir) {
   const fs::path source = example(name);
   std::istringstream in(read_text(source));
   std::ostringstream out;
@@ -121,13 +121,13 @@ fs::path scaled_copy(const std::string& name, double scale, const TempDir& dir) 
       std::istringstream words(line.substr(2));
       double x, y, z;
       words >> x >> y >> z;
-      out << "v " << x * scale << ' ' << y * scale << ' ' << z * scale << '\n';
+      out << "v " << x * scale + shift << ' ' << y * scale + shift << ' ' << z * scale + shift << '\n';
     } else {
       out << line << '\n';
     }
   }
   std::ostringstream folder_name;
-  folder_name << name << "_scale_" << scale;
+  folder_name << name << "_scale_" << scale << "_shift_" << shift;
   const fs::path folder = dir.path() / folder_name.str();
   fs::create_directories(folder);
   fs::copy_file(source.parent_path() / (name + ".mtl"), folder / (name + ".mtl"));
@@ -135,14 +135,14 @@ fs::path scaled_copy(const std::string& name, double scale, const TempDir& dir) 
   return folder / (name + ".obj");
 }
 
-// Per scale, each object's mean radiosity (red), solved at Feps 0.05.
-std::vector<std::vector<double>> means_at_scales(const std::string& name, const std::vector<double>& scales,
-                                                 const TempDir& dir) {
+// Per placement (scale, shift), each object's mean radiosity (red), solved at Feps 0.05.
+std::vector<std::vector<double>> means_at(const std::string& name, const std::vector<std::pair<double, double>>& placements,
+                                          const TempDir& dir) {
   SolverSettings settings;
   settings.eps = 0.05;
   std::vector<std::vector<double>> means;
-  for (const double scale : scales) {
-    const Scene scene = load_obj(scaled_copy(name, scale, dir));
+  for (const auto& [scale, shift] : placements) {
+    const Scene scene = load_obj(moved_copy(name, scale, shift, dir));
     const Solution s = solve_scene(scene, settings);
     expect_finite_and_non_negative(s);
     std::vector<double> m;
@@ -150,6 +150,13 @@ std::vector<std::vector<double>> means_at_scales(const std::string& name, const 
     means.push_back(m);
   }
   return means;
+}
+
+std::vector<std::vector<double>> means_at_scales(const std::string& name, const std::vector<double>& scales,
+                                                 const TempDir& dir) {
+  std::vector<std::pair<double, double>> placements;
+  for (const double scale : scales) placements.emplace_back(scale, 0.0);
+  return means_at(name, placements, dir);
 }
 
 // Radiosity is invariant under scaling the scene: every tolerance in space is relative to its size.
@@ -176,6 +183,17 @@ TEST(Scale, DecimalScalesGiveTheSameRadiosity) {
       EXPECT_NEAR(means[0][o], means[1][o], 1e-6 * means[1][o]) << name << " object " << o << " at scale 1e-3";
       EXPECT_NEAR(means[2][o], means[1][o], 1e-6 * means[1][o]) << name << " object " << o << " at scale 1e3";
     }
+  }
+}
+
+// A scene a million units from its origin: Embree traces in float, where 1e6 leaves a resolution of
+// 0.06, far coarser than the ray offsets; rays are handed over about the scene's own centre instead.
+TEST(Scale, SceneFarFromTheOriginGivesTheSameRadiosity) {
+  const TempDir dir;
+  for (const std::string name : {"m3", "box_on_floor"}) {
+    const std::vector<std::vector<double>> means = means_at(name, {{1.0, 0.0}, {1.0, 1e6}}, dir);
+    for (std::size_t o = 0; o < means[0].size(); ++o)
+      EXPECT_NEAR(means[1][o], means[0][o], 1e-6 * means[0][o]) << name << " object " << o << " moved by 1e6";
   }
 }
 
