@@ -259,21 +259,52 @@ bool Refiner::is_crossed(Element& e) {
   return e.crossed;
 }
 
+namespace {
+
+Vec3 centroid(const Element& e) {
+  Vec3 c(0.0);
+  for (int i = 0; i < e.corner_count; ++i) c += e.corners[i] / double(e.corner_count);
+  return c;
+}
+
+}  // namespace
+
 // Samples only estimate the kernel's range. Seen from the centre c of `from`, the exact mean of the
 // unoccluded kernel over `to` is F(c -> to) / A_to (Lambert); the samples' mean from c and that exact
 // mean both lie between the kernel's extremes, so their difference is a range the kernel must have.
 // It exceeds the sampled range where the samples miss a peak: a large surface close by, or an
-// emitter seen through a small opening.
-double Refiner::unsampled_kernel_range(const Element& from, const Vec3& from_normal, const Element& to,
-                                       const Vec3& to_normal, const std::vector<Vec3>& to_points) const {
-  Vec3 centre(0.0);
-  for (int i = 0; i < from.corner_count; ++i) centre += from.corners[i] / double(from.corner_count);
-  // Lambert's formula sees a polygon from either side, but the kernel is 0 behind it.
-  if (glm::dot(centre - to.corners[0], to_normal) <= 0) return 0.0;
+// emitter seen through a small opening. The view holds what costs no more than the samples.
+struct Refiner::CentreView {
+  Vec3 centre{0.0};
+  bool in_front = false;     // Lambert's formula sees a polygon from either side; the kernel is 0 behind it
+  double sampled_mean = 0;
+  double exact_mean_bound = 0;  // F <= 1 and F <= A_to / (pi d^2), d the distance to to's bounding sphere
+  // The largest range the exact mean could reveal: |exact - sampled| <= max(exact, sampled).
+  double possible_range() const { return in_front ? std::max(exact_mean_bound, sampled_mean) : 0.0; }
+};
+
+Refiner::CentreView Refiner::view_from_centre(const Element& from, const Vec3& from_normal, const Element& to,
+                                              const Vec3& to_normal, const std::vector<Vec3>& to_points) const {
+  CentreView view;
+  view.centre = centroid(from);
+  view.in_front = glm::dot(view.centre - to.corners[0], to_normal) > 0;
+  if (!view.in_front) return view;
   double sampled_sum = 0;
-  for (const Vec3& y : to_points) sampled_sum += kernel(centre, from_normal, y, to_normal);
-  const double exact_mean = point_to_polygon_form_factor(centre, from_normal, to.polygon()) / to.area;
-  return std::abs(exact_mean - sampled_sum / static_cast<double>(to_points.size()));
+  for (const Vec3& y : to_points) sampled_sum += kernel(view.centre, from_normal, y, to_normal);
+  view.sampled_mean = sampled_sum / static_cast<double>(to_points.size());
+  const Vec3 to_centre = centroid(to);
+  double radius = 0;
+  for (int i = 0; i < to.corner_count; ++i) radius = std::max(radius, glm::length(to.corners[i] - to_centre));
+  const double distance = glm::length(view.centre - to_centre) - radius;
+  view.exact_mean_bound = 1 / to.area;
+  if (distance > 0) view.exact_mean_bound = std::min(view.exact_mean_bound, 1 / (M_PI * distance * distance));
+  return view;
+}
+
+double Refiner::unsampled_kernel_range(const CentreView& view, const Vec3& from_normal, const Element& to) const {
+  if (!view.in_front) return 0.0;
+  const double exact_mean = point_to_polygon_form_factor(view.centre, from_normal, to.polygon()) / to.area;
+  return std::abs(exact_mean - view.sampled_mean);
 }
 
 Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
@@ -329,15 +360,25 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
   if (v.backward_carries) v.backward = judge(s, ps, r);
   // The kernel is symmetric: a range found from either side holds for both directions. It widens the
   // bound only; the estimate stays the oracle's, so samples that all saw a blocker still carry nothing.
-  // Only a link about to be accepted needs it: a wider bound cannot undo a split.
+  // Only a link about to be accepted needs it (a wider bound cannot undo a split), and only where the
+  // largest range it could find would reject the link: Lambert's formula is evaluated only then.
   if (v.worst() > settings_.eps) return v;
-  const double range = std::max(unsampled_kernel_range(r, pr.normal, s, ps.normal, v.source_points),
-                                unsampled_kernel_range(s, ps.normal, r, pr.normal, v.receiver_points));
-  if (k_max - k_min < range) {
+  const CentreView from_r = view_from_centre(r, pr.normal, s, ps.normal, v.source_points);
+  const CentreView from_s = view_from_centre(s, ps.normal, r, pr.normal, v.receiver_points);
+  // The bounds of both directions with the kernel's range widened to `range`.
+  const auto widened_bounds = [&](double range) {
     bounds.k_max = k_min + range;
-    if (v.forward_carries) v.forward.bound = std::max(v.forward.bound, judge(r, pr, s).bound);
-    if (v.backward_carries) v.backward.bound = std::max(v.backward.bound, judge(s, ps, r).bound);
-  }
+    return std::pair(v.forward_carries ? judge(r, pr, s).bound : 0.0, v.backward_carries ? judge(s, ps, r).bound : 0.0);
+  };
+  const double possible = std::max(from_r.possible_range(), from_s.possible_range());
+  if (possible <= k_max - k_min) return v;
+  const auto [forward_at_most, backward_at_most] = widened_bounds(possible);
+  if (std::max(forward_at_most, backward_at_most) <= settings_.eps) return v;
+  const double range = std::max(unsampled_kernel_range(from_r, pr.normal, s), unsampled_kernel_range(from_s, ps.normal, r));
+  if (range <= k_max - k_min) return v;
+  const auto [forward, backward] = widened_bounds(range);
+  v.forward.bound = std::max(v.forward.bound, forward);
+  v.backward.bound = std::max(v.backward.bound, backward);
   return v;
 }
 

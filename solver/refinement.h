@@ -56,8 +56,10 @@ class Refiner {
   // may_touch: the parent pair touched (pairs under a pair that does not touch never do).
   void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch);
   Verdicts evaluate(Element& r, Element& s);
-  double unsampled_kernel_range(const Element& from, const Vec3& from_normal, const Element& to,
-                                const Vec3& to_normal, const std::vector<Vec3>& to_points) const;
+  struct CentreView;
+  CentreView view_from_centre(const Element& from, const Vec3& from_normal, const Element& to, const Vec3& to_normal,
+                              const std::vector<Vec3>& to_points) const;
+  double unsampled_kernel_range(const CentreView& view, const Vec3& from_normal, const Element& to) const;
   double weight_bound(Element& e);
   bool is_crossed(Element& e);
   double brightness_of(const Element& e) const;
