@@ -129,57 +129,44 @@ TEST(Emitters, TinyBrightEmitterMatchesExactFormFactor) {
   EXPECT_NEAR(under->radiosity.r / exact, 1, 0.02) << "exact " << exact << ", got " << under->radiosity.r;
 }
 
-// The exact area-weighted mean over an upward-facing object's leaves of Kd times the form factor to
-// a unit emitter polygon: its radiosity where nothing else lights it.
-double exact_direct_mean(const Solution& s, const Scene& scene, int object, double kd, const std::vector<Vec3>& emitter) {
-  double sum = 0, area = 0;
+// A unit floor (Kd 0.5) under an emitter 128 x 128 a unit above it, optionally inside black walls
+// that close the room against the emitter. Sixteen samples spread over the emitter land tens of units
+// away, where the kernel is thousands of times below its peak over the floor (and, walled, behind the
+// walls). The floor's mean radiosity must still be Kd times its exact mean form factor to what it sees
+// of the emitter: all of it, or the room's opening.
+void expect_floor_lit_exactly_by_a_huge_emitter(bool walled) {
+  SceneBuilder b;
+  const int floor = b.object("floor");
+  b.horizontal_rectangle(0, 1, 0, 1, 0, true, b.material("floor", Rgb(0.5)), floor);
+  if (walled) {
+    const int black = b.material("black_wall", Rgb(0.0));
+    b.polygon({{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, black, b.object("side_x0"));
+    b.polygon({{1, 0, 1}, {1, 1, 1}, {1, 1, 0}, {1, 0, 0}}, black, b.object("side_x1"));
+    b.polygon({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, black, b.object("side_z0"));
+    b.polygon({{0, 1, 1}, {1, 1, 1}, {1, 0, 1}, {0, 0, 1}}, black, b.object("side_z1"));
+  }
+  b.horizontal_rectangle(-64, 64, -64, 64, 1, false, b.material("lamp", Rgb(0.0), Rgb(1.0)), b.object("light"));
+  const Scene scene = b.finish();
+  SolverSettings settings;
+  settings.eps = 0.05;
+  const Solution s = solve_scene(scene, settings);
+  expect_finite_and_non_negative(s);
+  const std::vector<Vec3> seen =
+      walled ? std::vector<Vec3>{{0, 1, 0}, {1, 1, 0}, {1, 1, 1}, {0, 1, 1}} : corners_of(scene.patches.back());
+  double exact = 0, area = 0;
   for (const Leaf& leaf : s.leaves) {
-    if (scene.patches[leaf.patch].object != object) continue;
-    sum += kd * leaf_mean_form_factor(leaf, {0, 1, 0}, emitter) * leaf.area;
+    if (scene.patches[leaf.patch].object != floor) continue;
+    exact += 0.5 * leaf_mean_form_factor(leaf, {0, 1, 0}, seen) * leaf.area;
     area += leaf.area;
   }
-  return sum / area;
-}
-
-// An emitter 128 x 128 a unit above a unit floor: sixteen samples spread over the emitter all land far
-// away and see a small kernel, while the floor sees nearly a whole hemisphere of light. The floor's
-// radiosity is Kd Ke times its exact mean form factor to the emitter.
-TEST(Emitters, EmitterFarLargerThanTheReceiverIsResolved) {
-  SceneBuilder b;
-  const int floor = b.object("floor");
-  b.horizontal_rectangle(0, 1, 0, 1, 0, true, b.material("floor", Rgb(0.5)), floor);
-  b.horizontal_rectangle(-64, 64, -64, 64, 1, false, b.material("lamp", Rgb(0.0), Rgb(1.0)), b.object("light"));
-  const Scene scene = b.finish();
-  SolverSettings settings;
-  settings.eps = 0.05;
-  const Solution s = solve_scene(scene, settings);
-  expect_finite_and_non_negative(s);
-  const double exact = exact_direct_mean(s, scene, floor, 0.5, corners_of(scene.patches.back()));
-  EXPECT_NEAR(s.object_mean_radiosity(floor).r / exact, 1, 0.02) << "exact floor mean " << exact;
-}
-
-// A room (unit cube without a top, black walls) under an emitter 128 x 128 that closes it: the floor
-// sees exactly the room's opening of the emitter, so its radiosity is Kd Ke F(floor -> opening). The
-// first link's samples all land on the emitter beyond the walls.
-TEST(Emitters, EmitterLargerThanTheRoomLightsTheFloorThroughTheOpening) {
-  SceneBuilder b;
-  const int black = b.material("black_wall", Rgb(0.0));
-  const int floor = b.object("floor");
-  b.horizontal_rectangle(0, 1, 0, 1, 0, true, b.material("floor", Rgb(0.5)), floor);
-  b.polygon({{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, black, b.object("side_x0"));
-  b.polygon({{1, 0, 1}, {1, 1, 1}, {1, 1, 0}, {1, 0, 0}}, black, b.object("side_x1"));
-  b.polygon({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, black, b.object("side_z0"));
-  b.polygon({{0, 1, 1}, {1, 1, 1}, {1, 0, 1}, {0, 0, 1}}, black, b.object("side_z1"));
-  b.horizontal_rectangle(-64, 64, -64, 64, 1, false, b.material("lamp", Rgb(0.0), Rgb(1.0)), b.object("light"));
-  const Scene scene = b.finish();
-  SolverSettings settings;
-  settings.eps = 0.05;
-  const Solution s = solve_scene(scene, settings);
-  expect_finite_and_non_negative(s);
-  const double exact = exact_direct_mean(s, scene, floor, 0.5, {{0, 1, 0}, {1, 1, 0}, {1, 1, 1}, {0, 1, 1}});
+  exact /= area;
   const double got = s.object_mean_radiosity(floor).r;
   EXPECT_NEAR(got / exact, 1, 0.02) << "exact floor mean " << exact << ", got " << got;
 }
+
+TEST(Emitters, EmitterFarLargerThanTheReceiverIsResolved) { expect_floor_lit_exactly_by_a_huge_emitter(false); }
+
+TEST(Emitters, EmitterLargerThanTheRoomLightsTheFloorThroughTheOpening) { expect_floor_lit_exactly_by_a_huge_emitter(true); }
 
 // An emitter facing away from everything passes no light: it keeps its own Ke, the rest stays black.
 TEST(Emitters, EmitterFacingAwayLightsNothing) {
