@@ -477,22 +477,22 @@ Scene load_obj(const std::filesystem::path& path) {
   // then never searches paths of its own, and every material is known to every `usemtl`.
   std::vector<MtlEntry> entries;
   std::string mtl_text;
-  // The first line whose material fell back to the default: with no emitter left, it is the likely why.
+  // Every fallback to the default material warns; the first is kept, as the likely why should nothing emit.
   int defaulted_line = 0;
   std::string defaulted_why;
+  const auto warn_of_default = [&](int line, const std::string& why, const std::string& consequence) {
+    if (defaulted_why.empty()) {
+      defaulted_line = line;
+      defaulted_why = why;
+    }
+    scene.warnings.push_back(located(scene.path, line, why + ": " + consequence));
+  };
   for (const NamedLine& library : index.mtllib) {
     const std::filesystem::path mtl_path = path.parent_path() / library.name;
     std::error_code error;
     if (!std::filesystem::is_regular_file(mtl_path, error)) {
-      if (defaulted_why.empty()) {
-        defaulted_line = library.line;
-        defaulted_why = fmt::format("material library '{}' was not found", library.name);
-      }
-      scene.warnings.push_back(
-          located(scene.path, library.line,
-                  fmt::format("material library '{}' not found: its materials are replaced "
-                              "by the default material",
-                              library.name)));
+      warn_of_default(library.line, fmt::format("material library '{}' was not found", library.name),
+                      "its materials are replaced by the default material");
       continue;
     }
     const std::string text = read_file(mtl_path, mtl_path.string(), 0);
@@ -529,15 +529,8 @@ Scene load_obj(const std::filesystem::path& path) {
     if (!known && face.usemtl >= 0 && !usemtl_warned[face.usemtl]) {
       usemtl_warned[face.usemtl] = true;
       const NamedLine& use = index.usemtl[face.usemtl];
-      if (defaulted_why.empty()) {
-        defaulted_line = use.line;
-        defaulted_why = fmt::format("material '{}' is not defined", use.name);
-      }
-      scene.warnings.push_back(
-          located(scene.path, use.line,
-                  fmt::format("material '{}' is not defined in any material library read so "
-                              "far: the default material is used",
-                              use.name)));
+      warn_of_default(use.line, fmt::format("material '{}' is not defined in any material library read so far", use.name),
+                      "the default material is used");
     }
     const int key = known ? tiny_material : -1;
     const auto found = scene_material_of.find(key);
