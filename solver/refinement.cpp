@@ -75,16 +75,24 @@ bool segment_meets_polygon(const Vec3& p0, const Vec3& p1, const Element& polygo
   return true;
 }
 
+Vec3 centroid(const Element& e) {
+  Vec3 c(0.0);
+  for (int i = 0; i < e.corner_count; ++i) c += e.corners[i] / double(e.corner_count);
+  return c;
+}
+
+// Radius of the element's bounding sphere about its centroid.
+double bounding_radius(const Element& e, const Vec3& centre) {
+  double radius = 0;
+  for (int i = 0; i < e.corner_count; ++i) radius = std::max(radius, glm::length(e.corners[i] - centre));
+  return radius;
+}
+
 // Whether two elements touch or cross (within tolerance): there the kernel is unbounded, so no
 // number of point samples bounds it.
 bool elements_touch(const Element& a, const Vec3& na, const Element& b, const Vec3& nb, double tolerance) {
-  Vec3 ca(0.0), cb(0.0);
-  for (int i = 0; i < a.corner_count; ++i) ca += a.corners[i] / double(a.corner_count);
-  for (int i = 0; i < b.corner_count; ++i) cb += b.corners[i] / double(b.corner_count);
-  double ra = 0, rb = 0;
-  for (int i = 0; i < a.corner_count; ++i) ra = std::max(ra, glm::length(a.corners[i] - ca));
-  for (int i = 0; i < b.corner_count; ++i) rb = std::max(rb, glm::length(b.corners[i] - cb));
-  if (glm::length(ca - cb) > ra + rb + tolerance) return false;
+  const Vec3 ca = centroid(a), cb = centroid(b);
+  if (glm::length(ca - cb) > bounding_radius(a, ca) + bounding_radius(b, cb) + tolerance) return false;
   for (int i = 0; i < a.corner_count; ++i)
     for (int j = 0; j < b.corner_count; ++j)
       if (segment_distance(a.corners[i], a.corners[(i + 1) % a.corner_count], b.corners[j],
@@ -234,8 +242,7 @@ bool Refiner::is_crossed(Element& e) {
   std::call_once(e.crossed_once, [&] {
     Element inner;
     inner.corner_count = e.corner_count;
-    Vec3 centre(0.0);
-    for (int i = 0; i < e.corner_count; ++i) centre += e.corners[i] / double(e.corner_count);
+    const Vec3 centre = centroid(e);
     const double margin = 100 * touch_tolerance_;
     for (int i = 0; i < e.corner_count; ++i) {
       const Vec3 to_centre = centre - e.corners[i];
@@ -258,16 +265,6 @@ bool Refiner::is_crossed(Element& e) {
   });
   return e.crossed;
 }
-
-namespace {
-
-Vec3 centroid(const Element& e) {
-  Vec3 c(0.0);
-  for (int i = 0; i < e.corner_count; ++i) c += e.corners[i] / double(e.corner_count);
-  return c;
-}
-
-}  // namespace
 
 // Samples only estimate the kernel's range. Seen from the centre c of `from`, the exact mean of the
 // unoccluded kernel over `to` is F(c -> to) / A_to (Lambert); the samples' mean from c and that exact
@@ -293,9 +290,7 @@ Refiner::CentreView Refiner::view_from_centre(const Element& from, const Vec3& f
   for (const Vec3& y : to_points) sampled_sum += kernel(view.centre, from_normal, y, to_normal);
   view.sampled_mean = sampled_sum / static_cast<double>(to_points.size());
   const Vec3 to_centre = centroid(to);
-  double radius = 0;
-  for (int i = 0; i < to.corner_count; ++i) radius = std::max(radius, glm::length(to.corners[i] - to_centre));
-  const double distance = glm::length(view.centre - to_centre) - radius;
+  const double distance = glm::length(view.centre - to_centre) - bounding_radius(to, to_centre);
   view.exact_mean_bound = 1 / to.area;
   if (distance > 0) view.exact_mean_bound = std::min(view.exact_mean_bound, 1 / (M_PI * distance * distance));
   return view;
