@@ -33,7 +33,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(fmt REQUIRED)
 
 # solver/: scene -> effect plan -> hierarchy and links -> solution. Knows nothing of outputs.
-file(GLOB PENUMBRA_SOLVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/solver/*.cpp)
+file(GLOB_RECURSE PENUMBRA_SOLVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/solver/*.cpp)
 add_library(penumbra_solver ${PENUMBRA_SOLVER_SOURCES})
 target_include_directories(penumbra_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(penumbra_solver PUBLIC glm::glm fmt::fmt PRIVATE embree TBB::tbb tinyobjloader::tinyobjloader)

@@ -5,7 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "solver/effect_plan.h"
+#include "solver/plan/effect_plan.h"
 #include "solver/solution.h"
 
 namespace penumbra {

@@ -18,7 +18,7 @@
 #include "plugin/progress_display.h"
 #include "plugin/subprocess.h"
 #include "solver/errors.h"
-#include "solver/refinement_oracle.h"
+#include "solver/refinement/oracle.h"
 #include "study/error_metrics.h"
 #include "study/exact_reference.h"
 #include "study/receiver_grid.h"

@@ -8,12 +8,12 @@
 #include <fmt/format.h>
 #include <tbb/global_control.h>
 
-#include "solver/element_tree.h"
+#include "solver/hierarchy/element_tree.h"
 #include "solver/errors.h"
-#include "solver/radiosity_solve.h"
-#include "solver/refinement.h"
-#include "solver/refinement_oracle.h"
-#include "solver/visibility.h"
+#include "solver/solve/radiosity_solve.h"
+#include "solver/refinement/refinement.h"
+#include "solver/refinement/oracle.h"
+#include "solver/refinement/visibility.h"
 
 namespace penumbra {
 namespace {
@@ -29,7 +29,6 @@ void warn(SolveStats& stats, ProgressObserver* progress, const std::string& mess
   if (progress) progress->warn(message);
 }
 
-double max_channel(const Rgb& c) { return std::max({c.r, c.g, c.b}); }
 
 // Per element index, the largest channel of its radiosity relative to the brightest emitter.
 std::vector<double> relative_brightness(const std::vector<Rgb>& radiosity, double brightest) {

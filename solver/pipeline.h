@@ -1,7 +1,7 @@
 // The whole solver in one call: scene -> effect plan -> hierarchy and links -> solution.
 #pragma once
 
-#include "solver/effect_plan.h"
+#include "solver/plan/effect_plan.h"
 #include "solver/progress.h"
 #include "solver/settings.h"
 #include "solver/solution.h"

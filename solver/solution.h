@@ -9,19 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "solver/reconstruction.h"
-#include "solver/scene.h"
+#include "solver/reconstruction/leaf.h"
+#include "solver/reconstruction/reconstruction.h"
+#include "solver/scene/scene.h"
 
 namespace penumbra {
-
-// One leaf element: a piece of a patch over which radiosity is constant in the solve.
-struct Leaf {
-  int patch = 0;
-  int corner_count = 3;
-  std::array<Vec3, 4> corners{};  // counter-clockwise seen from the front, like the patch
-  double area = 0.0;
-  Rgb radiosity{0.0};
-};
 
 struct PhaseSeconds {
   double load = 0, plan = 0, refine = 0, solve = 0, total = 0;

@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 
 namespace penumbra {
 

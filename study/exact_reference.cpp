@@ -1,6 +1,6 @@
 #include "study/exact_reference.h"
 
-#include "solver/polygon.h"
+#include "solver/math/geometry.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include <utility>
 
 #include "solver/errors.h"
-#include "solver/form_factor.h"
+#include "solver/refinement/form_factor.h"
 
 namespace penumbra {
 

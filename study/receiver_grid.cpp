@@ -8,10 +8,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "solver/element_tree.h"
+#include "solver/hierarchy/element_tree.h"
 #include "solver/errors.h"
-#include "solver/sampling.h"
-#include "solver/visibility.h"
+#include "solver/refinement/sampling.h"
+#include "solver/refinement/visibility.h"
 
 namespace penumbra {
 

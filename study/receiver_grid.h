@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 #include "solver/solution.h"
 
 namespace penumbra {

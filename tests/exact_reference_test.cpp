@@ -11,7 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "solver/errors.h"
-#include "solver/form_factor.h"
+#include "solver/refinement/form_factor.h"
 #include "study/error_metrics.h"
 
 namespace penumbra {

@@ -1,5 +1,5 @@
 // Analytic form factors against reference-data.md, the closed form, quadrature and Monte Carlo.
-#include "solver/form_factor.h"
+#include "solver/refinement/form_factor.h"
 
 #include <cmath>
 #include <random>

@@ -1,6 +1,6 @@
 // The conforming mesh: crack-free around hanging vertices, area-preserving, exact for constant
 // fields, area-weighted at vertices, continuous across edges, welded only where the scene says so.
-#include "solver/reconstruction.h"
+#include "solver/reconstruction/reconstruction.h"
 
 #include <cmath>
 #include <functional>
@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 #include "solver/solution.h"
 
 namespace penumbra {

@@ -1,6 +1,6 @@
 // The scene loader: polygons become planar patches with exact areas and winding normals, and every
 // malformed input is reported with its file and line.
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 
 #include <algorithm>
 #include <cmath>

@@ -12,9 +12,9 @@
 #include <fstream>
 #include <string>
 
-#include "solver/effect_plan.h"
+#include "solver/plan/effect_plan.h"
 #include "solver/errors.h"
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 
 namespace {
 

@@ -1,7 +1,7 @@
 // The effect plan simulates only what a scene calls for, and says so.
 #include <gtest/gtest.h>
 
-#include "solver/effect_plan.h"
+#include "solver/plan/effect_plan.h"
 #include "tests/solver/test_scenes.h"
 
 namespace penumbra {

@@ -4,11 +4,11 @@
 
 #include <memory>
 
-#include "solver/effect_plan.h"
-#include "solver/element_tree.h"
-#include "solver/refinement.h"
-#include "solver/refinement_oracle.h"
-#include "solver/visibility.h"
+#include "solver/plan/effect_plan.h"
+#include "solver/hierarchy/element_tree.h"
+#include "solver/refinement/refinement.h"
+#include "solver/refinement/oracle.h"
+#include "solver/refinement/visibility.h"
 #include "tests/solver/test_scenes.h"
 
 namespace penumbra {

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "solver/sampling.h"
+#include "solver/refinement/sampling.h"
 
 namespace penumbra {
 namespace {

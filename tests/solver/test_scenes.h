@@ -5,7 +5,7 @@
 
 #include "solver/errors.h"
 #include "solver/pipeline.h"
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 
 namespace penumbra::testing {
 

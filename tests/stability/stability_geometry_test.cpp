@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "solver/reconstruction.h"
+#include "solver/reconstruction/reconstruction.h"
 #include "tests/stability/stability_support.h"
 
 namespace penumbra::stability {

@@ -16,9 +16,9 @@
 
 #include <gtest/gtest.h>
 
-#include "solver/form_factor.h"
+#include "solver/refinement/form_factor.h"
 #include "solver/pipeline.h"
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 
 namespace penumbra::stability {
 

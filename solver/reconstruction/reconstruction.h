@@ -8,11 +8,10 @@
 #include <optional>
 #include <vector>
 
-#include "solver/scene.h"
+#include "solver/reconstruction/leaf.h"
+#include "solver/scene/scene.h"
 
 namespace penumbra {
-
-struct Leaf;
 
 struct ConformingMesh {
   std::vector<Vec3> positions;

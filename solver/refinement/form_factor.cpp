@@ -1,6 +1,6 @@
-#include "solver/form_factor.h"
+#include "solver/refinement/form_factor.h"
 
-#include "solver/polygon.h"
+#include "solver/math/geometry.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "solver/radiosity_solve.h"
+#include "solver/solve/radiosity_solve.h"
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 
 namespace penumbra {
 

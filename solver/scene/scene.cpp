@@ -1,8 +1,8 @@
 // OBJ scenes as planar patches. tinyobjloader reads the face structure; a line index of our own gives
 // every error its line and checks the numbers that tinyobjloader would silently read as 0.
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 
-#include "solver/polygon.h"
+#include "solver/math/geometry.h"
 
 #include <algorithm>
 #include <charconv>

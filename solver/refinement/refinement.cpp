@@ -1,4 +1,4 @@
-#include "solver/refinement.h"
+#include "solver/refinement/refinement.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,9 @@
 #include <tbb/parallel_for.h>
 
 #include "solver/errors.h"
-#include "solver/form_factor.h"
-#include "solver/sampling.h"
+#include "solver/math/geometry.h"
+#include "solver/refinement/form_factor.h"
+#include "solver/refinement/sampling.h"
 
 namespace penumbra {
 namespace {
@@ -16,7 +17,6 @@ constexpr int kMaxDepth = 24;           // below this an element is ~1e-7 of its
 constexpr int kWeightPoints = 16;       // receiver points for the penumbra weight
 constexpr int kWeightRaysPerPoint = 16; // rays from each point to each emitter
 
-double max_channel(const Rgb& c) { return std::max({c.r, c.g, c.b}); }
 
 bool in_front(const Patch& p, const Patch& of, double tolerance) {
   for (int i = 0; i < p.corner_count; ++i)
@@ -33,34 +33,6 @@ bool can_light(const Patch& emitter, const Vec3& x, const Vec3& n, double tolera
   return false;
 }
 
-double segment_distance(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1) {
-  // Closest points of two segments, clamped (Ericson, Real-Time Collision Detection 5.1.9).
-  const Vec3 d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
-  const double a = glm::dot(d1, d1), e = glm::dot(d2, d2), f = glm::dot(d2, r);
-  double s = 0, t = 0;
-  if (a <= 0 && e <= 0) return glm::length(r);
-  if (a <= 0) {
-    t = std::clamp(f / e, 0.0, 1.0);
-  } else {
-    const double c = glm::dot(d1, r);
-    if (e <= 0) {
-      s = std::clamp(-c / a, 0.0, 1.0);
-    } else {
-      const double b = glm::dot(d1, d2), denom = a * e - b * b;
-      s = denom > 0 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
-      t = (b * s + f) / e;
-      if (t < 0) {
-        t = 0;
-        s = std::clamp(-c / a, 0.0, 1.0);
-      } else if (t > 1) {
-        t = 1;
-        s = std::clamp((b - c) / a, 0.0, 1.0);
-      }
-    }
-  }
-  return glm::length((p0 + s * d1) - (q0 + t * d2));
-}
-
 // Whether segment p0-p1 meets the convex polygon (crossing its plane inside it, or a corner touching it).
 bool segment_meets_polygon(const Vec3& p0, const Vec3& p1, const Element& polygon, const Vec3& normal, double tolerance) {
   const double h0 = glm::dot(p0 - polygon.corners[0], normal), h1 = glm::dot(p1 - polygon.corners[0], normal);
@@ -75,18 +47,8 @@ bool segment_meets_polygon(const Vec3& p0, const Vec3& p1, const Element& polygo
   return true;
 }
 
-Vec3 centroid(const Element& e) {
-  Vec3 c(0.0);
-  for (int i = 0; i < e.corner_count; ++i) c += e.corners[i] / double(e.corner_count);
-  return c;
-}
-
-// Radius of the element's bounding sphere about its centroid.
-double bounding_radius(const Element& e, const Vec3& centre) {
-  double radius = 0;
-  for (int i = 0; i < e.corner_count; ++i) radius = std::max(radius, glm::length(e.corners[i] - centre));
-  return radius;
-}
+Vec3 centroid(const Element& e) { return corner_mean(e.corners, e.corner_count); }
+double bounding_radius(const Element& e, const Vec3& centre) { return penumbra::bounding_radius(e.corners, e.corner_count, centre); }
 
 // Whether two elements touch or cross (within tolerance): there the kernel is unbounded, so no
 // number of point samples bounds it.

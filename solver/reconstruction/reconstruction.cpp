@@ -1,4 +1,4 @@
-#include "solver/reconstruction.h"
+#include "solver/reconstruction/reconstruction.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include <fmt/format.h>
 
 #include "solver/errors.h"
-#include "solver/solution.h"
+#include "solver/math/geometry.h"
 
 namespace penumbra {
 namespace {
@@ -194,14 +194,6 @@ void append_edge_interior(const VertexWelder& welder, const std::vector<Vec3>& p
   append_edge_interior(welder, positions, group, from, middle, min_length, ring);
   ring.push_back(middle);
   append_edge_interior(welder, positions, group, middle, to, min_length, ring);
-}
-
-double polygon_area(const std::array<Vec3, 4>& corners, int corner_count) {
-  Vec3 twice_area{0.0};
-  for (int i = 1; i + 1 < corner_count; ++i) {
-    twice_area += glm::cross(corners[i] - corners[0], corners[i + 1] - corners[0]);
-  }
-  return 0.5 * glm::length(twice_area);
 }
 
 bool is_finite(const Vec3& c) { return std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z); }

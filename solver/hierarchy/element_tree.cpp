@@ -1,13 +1,9 @@
-#include "solver/element_tree.h"
+#include "solver/hierarchy/element_tree.h"
+
+#include "solver/math/geometry.h"
 
 namespace penumbra {
 namespace {
-
-double polygon_area(const std::array<Vec3, 4>& c, int n) {
-  Vec3 sum(0.0);
-  for (int i = 1; i + 1 < n; ++i) sum += glm::cross(c[i] - c[0], c[i + 1] - c[0]);
-  return 0.5 * glm::length(sum);
-}
 
 std::unique_ptr<Element> make_child(const Element& parent, int index, std::array<Vec3, 4> corners) {
   auto child = std::make_unique<Element>();

@@ -1,4 +1,4 @@
-#include "solver/effect_plan.h"
+#include "solver/plan/effect_plan.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,6 @@ namespace {
 
 bool is_grey(const Rgb& c) { return c.r == c.g && c.g == c.b; }
 
-double max_channel(const Rgb& c) { return std::max({c.r, c.g, c.b}); }
 
 // Nothing can occlude when every patch has the whole scene on or in front of its plane: the scene
 // is the inside of a convex hull (M1, M2, a closed box), and a segment between two surface points

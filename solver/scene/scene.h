@@ -7,13 +7,9 @@
 #include <string>
 #include <vector>
 
-#include <glm/glm.hpp>
+#include "solver/math/vec.h"
 
 namespace penumbra {
-
-using Vec3 = glm::dvec3;
-using Vec2 = glm::dvec2;
-using Rgb = glm::dvec3;  // linear RGB: reflectance, or radiosity (exitance, W/m^2 per channel)
 
 struct Material {
   std::string name;

@@ -5,7 +5,7 @@
 #include <atomic>
 #include <cstdint>
 
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 
 typedef struct RTCDeviceTy* RTCDevice;
 typedef struct RTCSceneTy* RTCScene;

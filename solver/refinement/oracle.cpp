@@ -1,4 +1,4 @@
-#include "solver/refinement_oracle.h"
+#include "solver/refinement/oracle.h"
 
 #include <fmt/format.h>
 

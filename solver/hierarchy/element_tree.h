@@ -10,7 +10,7 @@
 #include <mutex>
 #include <vector>
 
-#include "solver/scene.h"
+#include "solver/scene/scene.h"
 
 namespace penumbra {
 

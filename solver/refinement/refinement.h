@@ -8,12 +8,12 @@
 #include <cstdint>
 #include <vector>
 
-#include "solver/effect_plan.h"
-#include "solver/element_tree.h"
+#include "solver/plan/effect_plan.h"
+#include "solver/hierarchy/element_tree.h"
 #include "solver/progress.h"
-#include "solver/refinement_oracle.h"
+#include "solver/refinement/oracle.h"
 #include "solver/settings.h"
-#include "solver/visibility.h"
+#include "solver/refinement/visibility.h"
 
 namespace penumbra {
 

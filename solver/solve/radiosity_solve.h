@@ -4,10 +4,10 @@
 
 #include <vector>
 
-#include "solver/effect_plan.h"
-#include "solver/element_tree.h"
+#include "solver/plan/effect_plan.h"
+#include "solver/hierarchy/element_tree.h"
 #include "solver/progress.h"
-#include "solver/refinement.h"
+#include "solver/refinement/refinement.h"
 #include "solver/settings.h"
 
 namespace penumbra {

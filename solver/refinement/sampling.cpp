@@ -1,4 +1,4 @@
-#include "solver/sampling.h"
+#include "solver/refinement/sampling.h"
 
 #include <numeric>
 

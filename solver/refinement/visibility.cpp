@@ -1,4 +1,4 @@
-#include "solver/visibility.h"
+#include "solver/refinement/visibility.h"
 
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
