@@ -6,6 +6,8 @@
 
 namespace penumbra {
 
+Rgb Solution::radiosity_at(int patch, const Vec3& point) const { return penumbra::radiosity_at(mesh, patch, point); }
+
 Rgb Solution::object_mean_radiosity(int object, double* area) const {
   if (scene == nullptr) throw Error("object_mean_radiosity: the solution has no scene");
   Rgb weighted_radiosity{0.0};

@@ -39,6 +39,9 @@ struct Solution {
   ConformingMesh mesh;                            // built from the leaves by build_conforming_mesh
   SolveStats stats;
 
+  // Radiosity at a point of a patch, as every output reads it (texels, vertices, probes, the study's grid).
+  Rgb radiosity_at(int patch, const Vec3& point) const;
+
   // Area-weighted mean radiosity of one object's leaves, and its area.
   Rgb object_mean_radiosity(int object, double* area = nullptr) const;
 };
