@@ -7,9 +7,11 @@
 
 #include <fmt/format.h>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include "solver/hierarchy/element_tree.h"
 #include "solver/errors.h"
+#include "solver/gather/final_gather.h"
 #include "solver/solve/radiosity_solve.h"
 #include "solver/refinement/refinement.h"
 #include "solver/refinement/oracle.h"
@@ -161,6 +163,22 @@ Solution solve_scene(const Scene& scene, const SolverSettings& settings, Progres
   solution.patch_leaf_begin.push_back(solution.leaves.size());
   stats.leaves = solution.leaves.size();
   solution.mesh = build_conforming_mesh(scene, solution.leaves, solution.patch_leaf_begin);
+  if (settings.reconstruction == Reconstruction::gather) {
+    const auto gather_start = Clock::now();
+    SolvedHierarchy solved{std::move(refined.hierarchy), std::move(refined.links), std::move(refined.solve.radiosity),
+                           std::move(refined.solve.leaf_scale), std::move(visibility)};
+    solution.gather = std::make_shared<const FinalGather>(scene, std::move(solved), settings);
+    stats.gathered_links = solution.gather->gathered_links();
+    // Vertex colours are gathered too, so that every output shows the same values.
+    ConformingMesh& mesh = solution.mesh;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.positions.size(), 256), [&](const auto& range) {
+      enable_flush_to_zero();
+      for (std::size_t v = range.begin(); v != range.end(); ++v)
+        mesh.radiosity[v] = solution.gather->at(mesh.vertex_patch[v], mesh.positions[v]);
+      if (progress && progress->cancelled()) throw Interrupted();
+    });
+    stats.seconds.gather = seconds_since(gather_start);
+  }
   stats.seconds.total = seconds_since(start);
   return solution;
 }

@@ -3,10 +3,15 @@
 #include <fmt/format.h>
 
 #include "solver/errors.h"
+#include "solver/gather/final_gather.h"
 
 namespace penumbra {
 
-Rgb Solution::radiosity_at(int patch, const Vec3& point) const { return penumbra::radiosity_at(mesh, patch, point); }
+Rgb Solution::radiosity_at(int patch, const Vec3& point) const {
+  return gather ? gather->at(patch, point) : penumbra::radiosity_at(mesh, patch, point);
+}
+
+std::uint64_t Solution::gather_rays() const { return gather ? gather->rays() : 0; }
 
 Rgb Solution::object_mean_radiosity(int object, double* area) const {
   if (scene == nullptr) throw Error("object_mean_radiosity: the solution has no scene");

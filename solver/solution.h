@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,8 +16,10 @@
 
 namespace penumbra {
 
+class FinalGather;
+
 struct PhaseSeconds {
-  double load = 0, plan = 0, refine = 0, solve = 0, total = 0;
+  double load = 0, plan = 0, refine = 0, solve = 0, gather = 0, total = 0;
 };
 
 struct SolveStats {
@@ -26,6 +29,7 @@ struct SolveStats {
   std::string lower_bound;
   std::size_t patches = 0, elements = 0, leaves = 0, links = 0;
   std::uint64_t rays = 0;
+  std::size_t gathered_links = 0;  // link directions the final gather evaluates at each point
   int iterations = 0;
   double residual = 0;          // bound on the relative error left by stopping: |dB|*rho/(1-rho)/|B|
   PhaseSeconds seconds;
@@ -36,11 +40,15 @@ struct Solution {
   const Scene* scene = nullptr;
   std::vector<Leaf> leaves;                       // grouped by patch, in patch order
   std::vector<std::size_t> patch_leaf_begin;      // leaves of patch p: [begin[p], begin[p+1])
-  ConformingMesh mesh;                            // built from the leaves by build_conforming_mesh
+  ConformingMesh mesh;                            // built from the leaves; vertex values gathered when `gather` is set
+  std::shared_ptr<const FinalGather> gather;      // Reconstruction::gather: evaluates every output point
   SolveStats stats;
 
   // Radiosity at a point of a patch, as every output reads it (texels, vertices, probes, the study's grid).
   Rgb radiosity_at(int patch, const Vec3& point) const;
+
+  // Shadow rays the final gather has cast so far (it runs whenever an output reads a point).
+  std::uint64_t gather_rays() const;
 
   // Area-weighted mean radiosity of one object's leaves, and its area.
   Rgb object_mean_radiosity(int object, double* area = nullptr) const;

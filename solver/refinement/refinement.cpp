@@ -99,6 +99,7 @@ struct Refiner::Verdicts {
   OracleVerdict backward{0, 0};  // source <- receiver
   bool forward_carries = false, backward_carries = false;
   double visible_fraction = 1;
+  double forward_variation = 0, backward_variation = 0;  // (k_max - k_min) x source area, each direction
   std::vector<Vec3> receiver_points, source_points;
   double worst() const {
     return std::max(forward_carries ? forward.bound : 0.0, backward_carries ? backward.bound : 0.0);
@@ -154,9 +155,12 @@ void Refiner::count_split() {
     throw BudgetExceeded{};
 }
 
+// An element split since the last solve has no index yet: its radiosity is its nearest solved ancestor's.
 double Refiner::brightness_of(const Element& e) const {
-  if (element_brightness_ && e.index >= 0 && e.index < static_cast<int>(element_brightness_->size()))
-    return (*element_brightness_)[e.index];
+  const Element* solved = &e;
+  while (solved->parent && solved->index < 0) solved = solved->parent;
+  if (element_brightness_ && solved->index >= 0 && solved->index < static_cast<int>(element_brightness_->size()))
+    return (*element_brightness_)[solved->index];
   return patch_brightness_.empty() ? 0.0 : patch_brightness_[e.patch];
 }
 
@@ -264,7 +268,7 @@ double Refiner::unsampled_kernel_range(const CentreView& view, const Vec3& from_
   return std::abs(exact_mean - view.sampled_mean);
 }
 
-Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
+Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching) {
   const int n = settings_.samples;
   const Patch& pr = scene_.patches[r.patch];
   const Patch& ps = scene_.patches[s.patch];
@@ -290,60 +294,99 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s) {
     }
     rays_ += n;
   }
-  double k_max = 0, k_min = HUGE_VAL, k_sum = 0;
   int seen = 0;
-  for (int i = 0; i < n; ++i) {
-    const double k = visible[i] ? kernel(v.receiver_points[i], pr.normal, v.source_points[i], ps.normal) : 0.0;
-    k_max = std::max(k_max, k);
-    k_min = std::min(k_min, k);
-    k_sum += k;
-    seen += visible[i];
-  }
-  if (settings_.lower_bound == LowerBound::zero) k_min = 0;
+  for (int i = 0; i < n; ++i) seen += visible[i];
   v.visible_fraction = static_cast<double>(seen) / n;
-  KernelBounds bounds;
-  bounds.k_max = k_max;
-  bounds.k_min = k_min;
-  bounds.k_mean = k_sum / n;
-  // One direction of the link: `to` gathers from `from` (the kernel is symmetric, so the samples serve both).
-  const auto judge = [&](Element& to, const Patch& to_patch, Element& from) {
+  // One direction of the link: `to` gathers from `from`.
+  const auto judge = [&](Element& to, const Patch& to_patch, Element& from, KernelBounds bounds) {
     bounds.source_area = from.area;
     bounds.receiver_weight = oracle_.weighted() ? weight_bound(to) : 1;
     bounds.source_brightness = brightness_of(from);
     bounds.receiver_reflectance = max_channel(scene_.material_of(to_patch).reflectance);
-    return oracle_.judge(bounds);
+    OracleVerdict verdict = oracle_.judge(bounds);
+    if (settings_.transport == Transport::mean) verdict.form_factor = bounds.k_mean * bounds.source_area;
+    return verdict;
   };
-  if (v.forward_carries) v.forward = judge(r, pr, s);
-  if (v.backward_carries) v.backward = judge(s, ps, r);
-  // The kernel is symmetric: a range found from either side holds for both directions. It widens the
-  // bound only; the estimate stays the oracle's, so samples that all saw a blocker still carry nothing.
-  // Only a link about to be accepted needs it (a wider bound cannot undo a split), and only where the
-  // largest range it could find would reject the link: Lambert's formula is evaluated only then.
+  const auto record = [&](KernelBounds forward, KernelBounds backward) {
+    if (v.forward_carries) {
+      v.forward = judge(r, pr, s, forward);
+      v.forward_variation = (forward.k_max - forward.k_min) * s.area;
+    }
+    if (v.backward_carries) {
+      v.backward = judge(s, ps, r, backward);
+      v.backward_variation = (backward.k_max - backward.k_min) * r.area;
+    }
+  };
+  if (touching) {
+    // Where elements touch the kernel is unbounded, so no number of its point samples bounds it. The
+    // exact point-to-polygon form factor F(x -> other)/A_other is bounded: its samples, scaled by the
+    // visible fraction, stand in for the kernel's.
+    const auto point_kernel = [&](const std::vector<Vec3>& points, const Vec3& normal, const Element& other) {
+      KernelBounds k;
+      k.k_min = HUGE_VAL;
+      const auto polygon = other.polygon();
+      for (const Vec3& x : points) {
+        const double value = v.visible_fraction * point_to_polygon_form_factor(x, normal, polygon) / other.area;
+        k.k_max = std::max(k.k_max, value);
+        k.k_min = std::min(k.k_min, value);
+        k.k_mean += value / n;
+      }
+      if (settings_.lower_bound == LowerBound::zero) k.k_min = 0;
+      return k;
+    };
+    record(point_kernel(v.receiver_points, pr.normal, s), point_kernel(v.source_points, ps.normal, r));
+    // Touching pairs are alike at every scale, so a bound on F alone never falls with depth. What their
+    // error costs is its share of the receiving patch: the bound is weighted by the element's area share
+    // (the final gather then evaluates these links exactly at each point).
+    v.forward.bound *= r.area / hierarchy_.root(r.patch).area;
+    v.backward.bound *= s.area / hierarchy_.root(s.patch).area;
+    return v;
+  }
+  KernelBounds bounds;
+  bounds.k_min = HUGE_VAL;
+  for (int i = 0; i < n; ++i) {
+    const double k = visible[i] ? kernel(v.receiver_points[i], pr.normal, v.source_points[i], ps.normal) : 0.0;
+    bounds.k_max = std::max(bounds.k_max, k);
+    bounds.k_min = std::min(bounds.k_min, k);
+    bounds.k_mean += k / n;
+  }
+  if (settings_.lower_bound == LowerBound::zero) bounds.k_min = 0;
+  // The kernel is symmetric, so the samples serve both directions.
+  record(bounds, bounds);
+  // A range found from either side holds for both directions. It widens the bound only; the estimate
+  // stays the samples', so samples that all saw a blocker still carry nothing. Only a link about to be
+  // accepted needs it (a wider bound cannot undo a split), and only where the largest range it could
+  // find would reject the link: Lambert's formula is evaluated only then.
   if (v.worst() > settings_.eps) return v;
   const CentreView from_r = view_from_centre(r, pr.normal, s, ps.normal, v.source_points);
   const CentreView from_s = view_from_centre(s, ps.normal, r, pr.normal, v.receiver_points);
-  // The bounds of both directions with the kernel's range widened to `range`.
-  const auto widened_bounds = [&](double range) {
-    bounds.k_max = k_min + range;
-    return std::pair(v.forward_carries ? judge(r, pr, s).bound : 0.0, v.backward_carries ? judge(s, ps, r).bound : 0.0);
+  const auto widened = [&](double range) {
+    KernelBounds wide = bounds;
+    wide.k_max = bounds.k_min + range;
+    return wide;
   };
+  const auto widened_worst = [&](double range) {
+    const KernelBounds wide = widened(range);
+    return std::max(v.forward_carries ? judge(r, pr, s, wide).bound : 0.0, v.backward_carries ? judge(s, ps, r, wide).bound : 0.0);
+  };
+  const double sampled_range = bounds.k_max - bounds.k_min;
   const double possible = std::max(from_r.possible_range(), from_s.possible_range());
-  if (possible <= k_max - k_min) return v;
-  const auto [forward_at_most, backward_at_most] = widened_bounds(possible);
-  if (std::max(forward_at_most, backward_at_most) <= settings_.eps) return v;
+  if (possible <= sampled_range || widened_worst(possible) <= settings_.eps) return v;
   const double range = std::max(unsampled_kernel_range(from_r, pr.normal, s), unsampled_kernel_range(from_s, ps.normal, r));
-  if (range <= k_max - k_min) return v;
-  const auto [forward, backward] = widened_bounds(range);
-  v.forward.bound = std::max(v.forward.bound, forward);
-  v.backward.bound = std::max(v.backward.bound, backward);
+  if (range <= sampled_range) return v;
+  const Verdicts sampled = v;
+  record(widened(range), widened(range));
+  // The estimate stays the samples'; only bounds and variations widen.
+  v.forward.form_factor = sampled.forward.form_factor;
+  v.backward.form_factor = sampled.backward.form_factor;
   return v;
 }
 
 void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch) {
-  Verdicts v = evaluate(r, s);
   const Vec3& nr = scene_.patches[r.patch].normal;
   const Vec3& ns = scene_.patches[s.patch].normal;
   const bool touching = may_touch && elements_touch(r, nr, s, ns, touch_tolerance_);
+  const Verdicts v = evaluate(r, s, touching);
   const bool r_splittable = r.area > min_area_ && r.depth < kMaxDepth;
   const bool s_splittable = s.area > min_area_ && s.depth < kMaxDepth;
   // Where a surface cuts through a receiver, light may reach one side of the cut and not the other,
@@ -351,7 +394,7 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   // not be), lest light leak under a box or into a table leg.
   const bool r_cut = visibility_ && v.forward_carries && r_splittable && is_crossed(r);
   const bool s_cut = visibility_ && v.backward_carries && s_splittable && is_crossed(s);
-  const bool resolved = v.worst() <= settings_.eps && !touching;
+  const bool resolved = v.worst() <= settings_.eps;
   Element* split = nullptr;
   if (!resolved && (r_splittable || s_splittable))
     split = (r_splittable && (!s_splittable || !clearly_smaller(r, s))) ? &r : &s;
@@ -370,10 +413,10 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   }
   double forward = v.forward_carries ? v.forward.form_factor : 0.0;
   double backward = v.backward_carries ? v.backward.form_factor : 0.0;
-  if (!resolved) {
-    // Too small to split and still unresolved (the kernel is singular where elements touch): point
-    // samples of k cannot bound it, so transport the exact unoccluded point-to-polygon form factor
-    // averaged over the samples, scaled by their visible fraction.
+  if (!resolved && !touching) {
+    // Too small to split and still unresolved (a kernel peaked beyond what its samples show): transport
+    // the exact unoccluded point-to-polygon form factor averaged over the samples, scaled by their
+    // visible fraction, as touching elements do.
     const Patch& pr = scene_.patches[r.patch];
     const Patch& ps = scene_.patches[s.patch];
     const auto r_polygon = r.polygon(), s_polygon = s.polygon();
@@ -386,7 +429,9 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   }
   if (forward <= 0 && backward <= 0) return;
   count_link();
-  out.push_back({&r, &s, std::clamp(forward, 0.0, 1.0), std::clamp(backward, 0.0, 1.0)});
+  out.push_back({&r, &s, std::clamp(forward, 0.0, 1.0), std::clamp(backward, 0.0, 1.0),
+                 static_cast<float>(v.visible_fraction), static_cast<float>(v.forward_variation),
+                 static_cast<float>(v.backward_variation)});
 }
 
 std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightness) {

@@ -150,6 +150,7 @@ SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links
     }
   }
   result.radiosity = sweeper.radiosity();
+  result.leaf_scale = flat.leaf_scale;
   if (plan.channels == 1)
     for (Rgb& b : result.radiosity) b.g = b.b = b.r;
   return result;

@@ -1,0 +1,172 @@
+#include "solver/gather/final_gather.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "solver/math/geometry.h"
+#include "solver/refinement/form_factor.h"
+#include "solver/refinement/sampling.h"
+
+namespace penumbra {
+namespace {
+
+// How far inside an element's outline a point lies (negative outside), in the element's plane.
+double inside_margin(const Element& e, const Vec3& normal, const Vec3& point) {
+  double margin = HUGE_VAL;
+  for (int i = 0; i < e.corner_count; ++i) {
+    const Vec3& a = e.corners[i];
+    const Vec3 edge = e.corners[(i + 1) % e.corner_count] - a;
+    const double length = glm::length(edge);
+    if (length > 0) margin = std::min(margin, glm::dot(glm::cross(edge, point - a), normal) / length);
+  }
+  return margin;
+}
+
+// A seed from the point's bits: the same point draws the same rays on any thread.
+std::uint64_t point_seed(const Vec3& p) {
+  std::uint64_t bits[3];
+  std::memcpy(bits, &p, sizeof bits);
+  return mix_seed(mix_seed(bits[0], bits[1]), bits[2]);
+}
+
+}  // namespace
+
+FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const SolverSettings& settings)
+    : scene_(scene), solved_(std::move(solved)), gather_rays_(settings.gather_rays) {
+  const Hierarchy& hierarchy = *solved_.hierarchy;
+  const std::size_t element_count = solved_.radiosity.size();
+  std::vector<const Element*> elements(element_count);
+  for (int p = 0; p < hierarchy.patch_count(); ++p)
+    for_each_element(hierarchy.root(p), [&](const Element& e) { elements[e.index] = &e; });
+  // The reference is the largest reflected radiosity: what texels show, not the lamp's own.
+  double reflected_max = 0;
+  for (const Element* e : elements)
+    if (e->is_leaf())
+      reflected_max = std::max(reflected_max, max_channel(solved_.radiosity[e->index] - scene_.material_of(scene_.patches[e->patch]).emission));
+  const double threshold = settings.gather_eps * reflected_max;
+  const auto gathers = [&](const Element& receiver, const Element& source, double variation) {
+    const double rho = max_channel(scene_.material_of(scene_.patches[receiver.patch]).reflectance);
+    return rho * max_channel(solved_.radiosity[source.index]) * variation > threshold;
+  };
+
+  // Per element, what its links carry: gathered links listed, the others summed into the remainder.
+  std::vector<std::size_t> count(element_count + 1, 0);
+  std::vector<Rgb> remainder(element_count, Rgb(0.0));
+  std::vector<char> forward_gathered(solved_.links.size()), backward_gathered(solved_.links.size());
+  for (std::size_t i = 0; i < solved_.links.size(); ++i) {
+    const Link& l = solved_.links[i];
+    forward_gathered[i] = l.form_factor > 0 && gathers(*l.receiver, *l.source, l.variation);
+    backward_gathered[i] = l.reverse_form_factor > 0 && gathers(*l.source, *l.receiver, l.reverse_variation);
+    if (forward_gathered[i]) ++count[l.receiver->index];
+    else remainder[l.receiver->index] += l.form_factor * solved_.radiosity[l.source->index];
+    if (backward_gathered[i]) ++count[l.source->index];
+    else remainder[l.source->index] += l.reverse_form_factor * solved_.radiosity[l.receiver->index];
+  }
+  gathered_begin_.assign(element_count + 1, 0);
+  for (std::size_t e = 0; e < element_count; ++e) gathered_begin_[e + 1] = gathered_begin_[e] + count[e];
+  gathered_.resize(gathered_begin_.back());
+  gathered_link_count_ = gathered_.size();
+  std::vector<std::size_t> fill(gathered_begin_.begin(), gathered_begin_.end() - 1);
+  const auto is_emitter = [&](const Element& e) { return scene_.material_of(scene_.patches[e.patch]).is_emitter(); };
+  for (std::size_t i = 0; i < solved_.links.size(); ++i) {
+    const Link& l = solved_.links[i];
+    if (forward_gathered[i]) gathered_[fill[l.receiver->index]++] = {l.source, l.visible_fraction, is_emitter(*l.source)};
+    if (backward_gathered[i]) gathered_[fill[l.source->index]++] = {l.receiver, l.visible_fraction, is_emitter(*l.receiver)};
+  }
+
+  // The remainder pushed down to the leaves, scaled and reflected as the solve does, reconstructed smoothly.
+  std::vector<Leaf> leaves;
+  std::vector<std::size_t> patch_leaf_begin;
+  for (int p = 0; p < hierarchy.patch_count(); ++p) {
+    patch_leaf_begin.push_back(leaves.size());
+    const Rgb rho = scene_.material_of(scene_.patches[p]).reflectance;
+    const auto push = [&](const Element& e, Rgb from_above, auto& self) -> void {
+      const Rgb down = from_above + remainder[e.index];
+      if (e.is_leaf()) {
+        leaves.push_back({p, e.corner_count, e.corners, e.area, solved_.leaf_scale[e.index] * rho * down});
+        return;
+      }
+      for (const auto& child : e.children) self(*child, down, self);
+    };
+    push(hierarchy.root(p), Rgb(0.0), push);
+  }
+  patch_leaf_begin.push_back(leaves.size());
+  remainder_ = build_conforming_mesh(scene_, leaves, patch_leaf_begin);
+}
+
+const Element& FinalGather::leaf_at(int patch, const Vec3& point) const {
+  const Element* e = &solved_.hierarchy->root(patch);
+  const Vec3& normal = scene_.patches[patch].normal;
+  while (!e->is_leaf()) {
+    const Element* best = e->children[0].get();
+    double best_margin = -HUGE_VAL;
+    for (const auto& child : e->children) {
+      const double margin = inside_margin(*child, normal, point);
+      if (margin > best_margin) best_margin = margin, best = child.get();
+    }
+    e = best;
+  }
+  return *e;
+}
+
+// V(x, s): the share of the unoccluded kernel that reaches x, from stratified rays toward s; four
+// times as many rays where the first ones disagree.
+double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element& source) const {
+  const Vec3& source_normal = scene_.patches[source.patch].normal;
+  SampleRng rng(mix_seed(point_seed(x), source.key * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(source.patch)));
+  double weighted_visible = 0, weighted_total = 0;
+  int visible_count = 0, cast = 0;
+  for (int round = 0; round < 2; ++round) {
+    const int n_rays = round == 0 ? gather_rays_ : 3 * gather_rays_;
+    const auto uv = stratified_unit_square(n_rays, rng);
+    for (int start = 0; start < n_rays; start += 16) {
+      const int count = std::min(16, n_rays - start);
+      Vec3 from[16], to[16];
+      bool visible[16];
+      for (int i = 0; i < count; ++i) {
+        from[i] = x;
+        to[i] = source.point(uv[start + i].first, uv[start + i].second);
+      }
+      solved_.visibility->visible(from, n, to, source_normal, count, visible);
+      for (int i = 0; i < count; ++i) {
+        const double k = Refiner::kernel(x, n, to[i], source_normal);
+        weighted_total += k;
+        if (visible[i]) weighted_visible += k, ++visible_count;
+      }
+      cast += count;
+    }
+    if (visible_count == 0 || visible_count == cast) break;
+  }
+  rays_.fetch_add(static_cast<std::uint64_t>(cast), std::memory_order_relaxed);
+  if (weighted_total > 0) return weighted_visible / weighted_total;
+  return static_cast<double>(visible_count) / cast;
+}
+
+Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
+  const Patch& p = scene_.patches[patch];
+  const Material& m = scene_.material_of(p);
+  const Element& leaf = leaf_at(patch, point_on_outline);
+  // A point on a patch's outline lies in the plane of the surface it meets, where Lambert's formula
+  // gives 0: it is evaluated a hair inside its leaf, where the form factor has its limit.
+  const Vec3 towards_centre = corner_mean(leaf.corners, leaf.corner_count) - point_on_outline;
+  const double distance = glm::length(towards_centre);
+  const Vec3 point = distance > 0 ? point_on_outline + std::min(0.5 * distance, 1e-6 * scene_.size()) / distance * towards_centre
+                                  : point_on_outline;
+  Rgb gathered(0.0);
+  for (const Element* e = &leaf; e; e = e->parent) {
+    for (std::size_t i = gathered_begin_[e->index]; i < gathered_begin_[e->index + 1]; ++i) {
+      const GatheredSource& g = gathered_[i];
+      const double f = point_to_polygon_form_factor(point, p.normal, g.source->polygon());
+      if (f <= 0) continue;
+      // Rays only where the link may be occluded: toward emitters always, elsewhere where its samples saw a blocker.
+      const bool trace = solved_.visibility && (g.emitter || g.visible_fraction < 1);
+      const double v = trace ? visible_fraction(point, p.normal, *g.source) : 1.0;
+      gathered += f * v * solved_.radiosity[g.source->index];
+    }
+  }
+  const Rgb b = m.emission + solved_.leaf_scale[leaf.index] * m.reflectance * gathered + radiosity_at(remainder_, patch, point);
+  return glm::max(b, Rgb(0.0));
+}
+
+}  // namespace penumbra

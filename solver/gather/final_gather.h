@@ -1,0 +1,65 @@
+// The final gather (the "local pass" of Lischinski, Tampieri & Greenberg 1993; Smits, Arvo &
+// Greenberg 1994): radiosity at an output point evaluated from the solved hierarchy rather than
+// interpolated between leaves,
+//   B(x) = E + S_leaf rho [ sum over gathered links of x's leaf and its ancestors of F(x -> s) V(x, s) B_s ] + R(x),
+// F(x -> s) Lambert's exact point-to-polygon form factor, V(x, s) the kernel-weighted visible fraction
+// of stratified shadow rays toward s, S_leaf the solve's form-factor correction of the leaf, and R(x)
+// the smooth reconstruction of what the other links carry. A link is gathered where the light it
+// carries may vary over its receiver by more than gather_eps of the largest reflected radiosity:
+// rho_r B_s (k_max - k_min) A_s, the conservative bound on its variation, in units of light.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "solver/hierarchy/element_tree.h"
+#include "solver/plan/effect_plan.h"
+#include "solver/reconstruction/reconstruction.h"
+#include "solver/refinement/refinement.h"
+#include "solver/refinement/visibility.h"
+#include "solver/settings.h"
+
+namespace penumbra {
+
+// What the solve hands the gather: it keeps the hierarchy, the links and the visibility alive.
+struct SolvedHierarchy {
+  std::unique_ptr<Hierarchy> hierarchy;
+  std::vector<Link> links;
+  std::vector<Rgb> radiosity;        // per Element::index
+  std::vector<double> leaf_scale;    // per Element::index (leaves only)
+  std::unique_ptr<VisibilityOracle> visibility;  // null where the plan traces no rays
+};
+
+class FinalGather {
+ public:
+  FinalGather(const Scene& scene, SolvedHierarchy solved, const SolverSettings& settings);
+
+  // Radiosity at a point of a patch; thread-safe, and the same bits whatever thread asks.
+  Rgb at(int patch, const Vec3& point) const;
+
+  std::uint64_t rays() const { return rays_.load(std::memory_order_relaxed); }
+  std::size_t gathered_links() const { return gathered_link_count_; }
+  const SolvedHierarchy& solved() const { return solved_; }
+
+ private:
+  struct GatheredSource {
+    const Element* source;
+    float visible_fraction;  // of the link's own samples
+    bool emitter;
+  };
+  const Element& leaf_at(int patch, const Vec3& point) const;
+  double visible_fraction(const Vec3& x, const Vec3& n, const Element& source) const;
+
+  const Scene& scene_;
+  SolvedHierarchy solved_;
+  int gather_rays_;
+  std::vector<std::size_t> gathered_begin_;  // gathered links into element e: [begin[e], begin[e+1])
+  std::vector<GatheredSource> gathered_;
+  std::size_t gathered_link_count_ = 0;
+  ConformingMesh remainder_;                 // R(x): what the links not gathered carry, reconstructed
+  mutable std::atomic<std::uint64_t> rays_{0};
+};
+
+}  // namespace penumbra
