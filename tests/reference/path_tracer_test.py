@@ -42,6 +42,37 @@ def write_scene(folder, obj, mtl):
     return pt.load_obj(str(path))
 
 
+def cube_face_means_by_collocation(n, reflectance):
+    """Face means of the unit cube lit by its top (Ke 1), by a radiosity solve of its own: n x n
+    squares per face, each receiving at its centre by Lambert's point-to-polygon formula."""
+    frames = [((0, 1, 0), (1, 0, 0), (0, 0, 1), (0, -1, 0)), ((0, 0, 0), (1, 0, 0), (0, 0, 1), (0, 1, 0)),
+              ((0, 0, 0), (0, 1, 0), (0, 0, 1), (1, 0, 0)), ((1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 0, 0)),
+              ((0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)), ((0, 0, 1), (1, 0, 0), (0, 1, 0), (0, 0, -1))]
+    steps = np.arange(n) / n
+    squares, normals, face = [], [], []
+    for index, (origin, a, b, normal) in enumerate(np.array(frames, float)):
+        for s in steps:
+            for t in steps:
+                corner = origin + s * a + t * b
+                squares.append([corner, corner + a / n, corner + (a + b) / n, corner + b / n])
+                normals.append(normal)
+                face.append(index)
+    squares, normals, face = np.array(squares), np.array(normals), np.array(face)
+    centres = squares.mean(1)
+    form_factors = np.zeros((len(squares), len(squares)))
+    for k in range(4):
+        r1 = squares[None, :, k] - centres[:, None]
+        r2 = squares[None, :, (k + 1) % 4] - centres[:, None]
+        cross = np.cross(r1, r2)
+        length = np.linalg.norm(cross, axis=2)
+        angle = np.arctan2(length, np.einsum("ijk,ijk->ij", r1, r2))
+        form_factors += angle * np.einsum("ik,ijk->ij", normals, cross) / np.where(length > 0, length, 1)
+    form_factors = np.abs(form_factors) / (2 * np.pi) * (face[:, None] != face[None, :])
+    emission = (face == 0).astype(float)
+    radiosity = np.linalg.solve(np.eye(len(squares)) - reflectance * form_factors, emission)
+    return np.array([radiosity[face == f].mean() for f in range(6)]), form_factors.sum(1)
+
+
 class Agreement(unittest.TestCase):
     def assert_agrees(self, estimate, standard_error, exact, tolerance, what):
         estimate, standard_error, exact = (np.broadcast_to(np.asarray(a, float), np.shape(estimate))
@@ -71,7 +102,7 @@ class ClosedBoxes(Agreement):
 
     def test_cube_lit_from_its_top(self):
         scene = example("cube_top_emitter")  # Kd 0.5 everywhere, only the top emits Ke 1
-        faces = pt.face_means(pt.PathTracer(scene), 6000, seed=5)
+        faces = pt.face_means(pt.PathTracer(scene), 30000, seed=5)
         top, bottom, sides = 0, 1, [2, 3, 4, 5]
         # Direct light is exact: the top's Ke, or 0.5 times the face-to-face form factor.
         self.assertTrue(np.all(faces["direct"][top] == 1.0) and np.all(faces["direct_se"][top] == 0))
@@ -85,11 +116,11 @@ class ClosedBoxes(Agreement):
         total = (scene.face_area[:, None] * faces["B"]).sum(0)
         total_se = np.sqrt((scene.face_area[:, None] ** 2 * faces["B_se"] ** 2).sum(0))
         self.assert_agrees(total, total_se, 2.0, 0.02, "sum of A B")
-        # The four sides are alike by symmetry.
-        side_mean = faces["B"][sides].mean(0)
-        for f in sides:
-            self.assert_agrees(faces["B"][f], np.hypot(faces["B_se"][f], faces["B_se"][sides].mean(0) / 2),
-                               side_mean, 0.01, f"side {f}")
+        # Against a fine radiosity solve (its discretisation error at 12 x 12 per face is ~0.3%).
+        collocation, closure = cube_face_means_by_collocation(12, 0.5)
+        self.assertTrue(np.allclose(closure, 1, atol=1e-12), "each receiver sees the whole closed cube")
+        for f, name in enumerate(scene.object_names):
+            self.assert_agrees(faces["B"][f], faces["B_se"][f], collocation[f], 0.01 * collocation[f], name)
 
 
 class DirectLight(Agreement):
