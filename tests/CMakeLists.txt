@@ -24,3 +24,9 @@ foreach(test_script ${PENUMBRA_PY_TESTS})
   set_tests_properties(${test_name} PROPERTIES TIMEOUT 900 ENVIRONMENT
     "PENUMBRA_CLI=$<TARGET_FILE:penumbra>;PENUMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()
+
+# --- Reference path tracer (tests/reference/) -----------------------------------------------------
+# Its tests, path_tracer_test and cornell_reference_test, are registered by the *_test.py glob above;
+# the label runs them alone: ctest -L reference.
+set_tests_properties(path_tracer_test cornell_reference_test PROPERTIES LABELS reference)
+# --- end of the reference path tracer ------------------------------------------------------------

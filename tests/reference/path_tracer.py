@@ -8,8 +8,7 @@ triangles analytically. Conventions (those of README.md "Scene conventions"):
   H being the irradiance. "Direct" is the one-bounce part Ke(x) + Kd(x) * H_emitted(x), where
   H_emitted counts only the emitters' own Ke.
 - MTL: Kd is the diffuse reflectance, Ke the emitted radiosity, per RGB channel; missing lines are 0.
-- Surfaces are one-sided: the front is the side from which the corners run counter-clockwise
-  (normal = Newell vector). A ray reaching a back face is absorbed there; an emitter emits from its
+- Surfaces are one-sided: the front is the side from which the corners run counter-clockwise. A ray reaching a back face is absorbed there; an emitter emits from its
   front only. Every face, front or back, blocks light.
 - Objects are named by `o`, else by `g`, else by the file's stem; faces with the same name join one
   object. Each `f` polygon is a face: triangles are kept, larger polygons are ear-clipped in their
@@ -25,10 +24,11 @@ triangles analytically. Conventions (those of README.md "Scene conventions"):
 - Deterministic: every face or point batch draws from numpy's Generator seeded with (seed, index).
   Every mean comes with its standard error (sample standard deviation / sqrt(samples)).
 
-Command line (run from anywhere; `python3 path_tracer.py -h`):
-  faces SCENE.obj --samples N [--direct-only] -o out.json   per face and per object means of B
-  points SCENE.obj probes.csv --samples N -o out.csv        B at points (x,y,z,nx,ny,nz rows)
-  grid SCENE.obj --receiver floor --n 64 --samples N -o out.csv   B at a receiver's cell centres
+Command line (`python3 path_tracer.py -h`); each writes means and standard errors of B (and of
+its direct part), with N paths per item, or, with --target-error, as many as a pilot of N says:
+  faces SCENE.obj --samples N -o out.json                        per face and per object means
+  points SCENE.obj probes.csv --samples N -o out.csv             at points (x,y,z,nx,ny,nz rows)
+  grid SCENE.obj --receiver floor --n 64 --samples N -o out.csv  at a planar object's cell centres
 """
 
 import argparse
@@ -389,35 +389,39 @@ class PathTracer:
     def locate(self, points, normals):
         """The face each point lies on, facing along its normal (-1: none)."""
         tolerance = ON_SURFACE * self.scene.diagonal
-        v0 = self.scene.triangles[:, 0]
-        relative = points[:, None, :] - v0[None, :, :]
-        height = np.einsum("ptj,tj->pt", relative, self.normal)
-        bary_u = np.einsum("ptj,tj->pt", relative, self.dual_u)
-        bary_v = np.einsum("ptj,tj->pt", relative, self.dual_v)
         edge = tolerance / np.sqrt(self.area)[None, :]
-        on = ((np.abs(height) <= tolerance) & (normals @ self.normal.T > 0.999)
-              & (bary_u >= -edge) & (bary_v >= -edge) & (bary_u + bary_v <= 1 + edge))
-        triangle = np.where(on.any(1), np.argmax(on, axis=1), -1)
-        return np.where(triangle >= 0, self.scene.triangle_face[triangle], -1)
+        face = np.full(len(points), -1)
+        for start in range(0, len(points), self.ray_chunk):
+            part = slice(start, start + self.ray_chunk)
+            relative = points[part, None, :] - self.scene.triangles[None, :, 0]
+            height = np.einsum("ptj,tj->pt", relative, self.normal)
+            u = np.einsum("ptj,tj->pt", relative, self.dual_u)
+            v = np.einsum("ptj,tj->pt", relative, self.dual_v)
+            on = ((np.abs(height) <= tolerance) & (np.einsum("pj,tj->pt", normals[part], self.normal) > 0.999)
+                  & (u >= -edge) & (v >= -edge) & (u + v <= 1 + edge))
+            face[part] = np.where(on.any(1), self.scene.triangle_face[np.argmax(on, axis=1)], -1)
+        return face
 
 
 ESTIMATES = ("B", "B_se", "direct", "direct_se")
 
 
-def _sums(total, direct, counts):
-    """Sums and sums of squares of consecutive runs of `counts` one-path estimates: (4, items, 3)."""
+def _sums(total, direct, counts, emitted):
+    """Sums and sums of squares of consecutive runs of `counts` one-path estimates less their items'
+    exact Ke (so that a constant estimate has exactly no variance): (4, items, 3)."""
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(int)
+    total, direct = total - emitted, direct - emitted
     return np.stack([np.add.reduceat(v, starts, axis=0) for v in (total, total ** 2, direct, direct ** 2)])
 
 
-def _estimates(sums, counts):
+def _estimates(sums, counts, emitted):
     """Means and standard errors from _sums, keyed by ESTIMATES."""
     n = np.asarray(counts, float)[:, None]
     out = {}
     for key, (total, squares) in (("B", sums[:2]), ("direct", sums[2:])):
         mean = total / n
         variance = np.maximum(squares / n - mean ** 2, 0.0) * n / np.maximum(n - 1, 1)
-        out[key], out[key + "_se"] = mean, np.sqrt(variance / n)
+        out[key], out[key + "_se"] = emitted + mean, np.sqrt(variance / n)
     return out
 
 
@@ -441,10 +445,10 @@ def face_means(tracer, samples, seed, faces=None, stream=0, batch=20000, progres
             size = min(batch, samples[face] - start)
             pick = triangles[np.minimum(np.searchsorted(cdf, rng.random(size), side="right"), len(triangles) - 1)]
             x = triangle_points(scene.triangles[pick], rng)
-            total, direct = tracer.radiosity(x, tracer.normal[pick], np.tile(scene.face_kd[face], (size, 1)),
-                                             np.tile(scene.face_ke[face], (size, 1)), rng)
-            sums += _sums(total, direct, [size])
-        for key, value in _estimates(sums, [samples[face]]).items():
+            ke = np.tile(scene.face_ke[face], (size, 1))
+            total, direct = tracer.radiosity(x, tracer.normal[pick], np.tile(scene.face_kd[face], (size, 1)), ke, rng)
+            sums += _sums(total, direct, [size], ke)
+        for key, value in _estimates(sums, [samples[face]], scene.face_ke[face][None]).items():
             results[key][face] = value[0]
         results["samples"][face] = samples[face]
         if progress:
@@ -489,9 +493,10 @@ def point_radiosity(tracer, points, normals, samples, seed, stream=0, batch=2000
     for group in (g for g in groups if len(g)):
         rng = np.random.default_rng([seed, stream, int(group[0])])
         rows = np.repeat(group, samples[group])
-        total, direct = tracer.radiosity(points[rows], normals[rows], scene.face_kd[face[rows]],
-                                         scene.face_ke[face[rows]], rng)
-        for key, value in _estimates(_sums(total, direct, samples[group]), samples[group]).items():
+        ke = scene.face_ke[face[rows]]
+        total, direct = tracer.radiosity(points[rows], normals[rows], scene.face_kd[face[rows]], ke, rng)
+        sums = _sums(total, direct, samples[group], ke)
+        for key, value in _estimates(sums, samples[group], scene.face_ke[face[group]]).items():
             out[key][group] = value
         done += len(group)
         if progress:
@@ -541,7 +546,7 @@ def _json(document):
 
 
 def _listed(values):
-    return [float(f"{v:.7g}") for v in values]
+    return [float(f"{v:.10g}") for v in values]
 
 
 def _traced(run, args, what):
