@@ -1,12 +1,27 @@
 #include "exporters/stats.h"
 
 #include <fstream>
+#include <type_traits>
 
 #include "solver/errors.h"
 
 namespace penumbra {
 
-nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan) {
+nlohmann::json settings_json(const SolverSettings& settings) {
+  nlohmann::json document = nlohmann::json::object();
+  for (const SolverSettingRow& row : solver_setting_table())
+    std::visit(
+        [&](auto member) {
+          if constexpr (std::is_arithmetic_v<std::decay_t<decltype(settings.*member)>>)
+            document[row.name] = settings.*member;
+          else
+            document[row.name] = setting_text(settings, row);
+        },
+        row.member);
+  return document;
+}
+
+nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan, const SolverSettings& settings) {
   const SolveStats& s = solution.stats;
   nlohmann::json objects = nlohmann::json::array();
   for (std::size_t o = 0; o < solution.scene->objects.size(); ++o) {
@@ -21,6 +36,7 @@ nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan) {
       {"T", s.T},
       {"samples", s.samples},
       {"lower_bound", s.lower_bound},
+      {"settings", settings_json(settings)},
       {"patches", s.patches},
       {"elements", s.elements},
       {"leaves", s.leaves},

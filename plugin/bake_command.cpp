@@ -16,50 +16,27 @@
 
 namespace penumbra {
 
-void add_solver_options(CLI::App& command, SolverSettings& s, std::string& lower_bound) {
-  command.add_option("--oracle", s.oracle, "Refinement criterion: ceb, teb, cebw, tebw (the seed's) or bf (Hanrahan's)")
-      ->capture_default_str();
-  command.add_option("--eps", s.eps, "Feps: a link is accepted when the oracle's error bound is at most this")
-      ->capture_default_str();
-  command.add_option("--T", s.T, "Penumbra weight T in W = T V(1-V) + 1 (weighted oracles)")->capture_default_str();
-  command.add_option("--samples", s.samples, "Kernel sample pairs per link (stratified, fixed seed)")->capture_default_str();
-  command.add_option("--min-area", s.min_area, "Smallest element area, in scene units squared (0 = 1e-5 x total area)")
-      ->capture_default_str();
-  command.add_option("--lower-bound", lower_bound,
-                     "Kernel lower bound: sampled (smallest sample) or zero (the seed's M3/M4 runs; also halves TEB's estimate toward k_max A/2)")
-      ->capture_default_str();
-  command.add_option("--tol", s.tol, "Stop the solve when the bound on the remaining error, relative to the largest radiosity, is below this")
-      ->capture_default_str();
-  command.add_option("--threads", s.threads, "Worker threads (0 = all cores); results are identical for any count")
-      ->capture_default_str();
-  command.add_option("--max-iterations", s.max_iterations, "Solve sweeps at most (reaching it is a warning)")->capture_default_str();
-  command.add_option("--max-links", s.max_links, "Link budget (0 = none): beyond it refinement coarsens Feps, with a warning")
-      ->capture_default_str();
-  command.add_option("--memory-budget", s.memory_budget_mb, "Hierarchy memory budget in MiB (0 = none), likewise")
-      ->capture_default_str();
-}
-
-LowerBound parse_lower_bound(const std::string& name) {
-  if (name == "sampled") return LowerBound::sampled;
-  if (name == "zero") return LowerBound::zero;
-  throw OptionError(fmt::format("--lower-bound '{}': choose sampled or zero", name));
-}
-
 void setup_bake(CLI::App& app, BakeOptions& o) {
   CLI::App* bake = app.add_subcommand("bake", "Solve a scene and write what renderers import");
   bake->add_option("scene", o.scene, "OBJ scene (materials from its MTL: Kd reflectance, Ke emitted radiosity)")->required();
   bake->add_option("-o,--output", o.outdir, "Output directory (replaced as a whole when the bake succeeds)")->required();
-  add_solver_options(*bake, o.solver, o.lower_bound);
-  bake->add_option("--probe", o.probe, "CSV of points x,y,z,nx,ny,nz: their radiosity goes to OUTDIR/probe.csv");
-  bake->add_flag("--vertex-colors", o.vertex_colors, "Write OUTDIR/mesh.gltf beside mesh.ply (crack-free vertex colours)");
-  bake->add_flag("--lightmaps", o.lightmaps, "Write OUTDIR/lightmaps/<object>.exr and <scene>_lightmapped.obj");
-  bake->add_option("--texel-density", o.lightmap.texel_density, "Lightmap texels per scene unit (0 = from --lightmap-res)")
+  o.solver.add_to(*bake);
+  bake->add_option("--probe", o.probe,
+                   "CSV x,y,z,nx,ny,nz: writes OUTDIR/probe.csv (x,y,z,r,g,b), one row per point in order, the radiosity "
+                   "of the surface it lies on, reconstructed as the lightmaps are");
+  bake->add_flag("--vertex-colors", o.vertex_colors, "also OUTDIR/mesh.gltf (one mesh per object, COLOR_0) beside mesh.ply");
+  bake->add_flag("--lightmaps", o.lightmaps, "OUTDIR/lightmaps/<object>.exr and OUTDIR/<scene>_lightmapped.obj with their UVs");
+  bake->add_option("--texel-density", o.lightmap.texel_density,
+                   "lightmap texels per scene unit; 0 = the largest that fits --lightmap-res")
       ->capture_default_str();
-  bake->add_option("--lightmap-res", o.lightmap.resolution, "Longest side of each object's lightmap in texels")->capture_default_str();
-  bake->add_flag("--pov", o.pov, "Write OUTDIR/scene.pov for POV-Ray (lightmap mode with --lightmaps)");
-  bake->add_option("--camera", o.camera, "Camera JSON for --pov: position, look_direction, up, vertical_fov_degrees");
-  bake->add_option("--exposure", o.exposure, "Scale of exported display colours")->capture_default_str();
-  bake->add_option("--progress", o.progress, "Progress on stderr: auto, bar, plain or json")->capture_default_str();
+  bake->add_option("--lightmap-res", o.lightmap.resolution, "longest side of each object's lightmap, in texels (8..16384)")
+      ->capture_default_str();
+  bake->add_flag("--pov", o.pov, "OUTDIR/scene.pov + scene.inc for POV-Ray (lightmap mode with --lightmaps)");
+  bake->add_option("--camera", o.camera,
+                   "JSON with position, look_direction, up, vertical_fov_degrees (see examples/cornell/camera.json); "
+                   "without it, framed around the scene");
+  bake->add_option("--exposure", o.exposure, "scale of exported display colours")->capture_default_str();
+  add_progress_option(*bake, o.progress);
 }
 
 Camera read_camera(const std::string& file) {
@@ -86,8 +63,7 @@ int run_bake(const BakeOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   ProgressDisplay progress(parse_progress_style(o.progress));
-  SolverSettings settings = o.solver;
-  settings.lower_bound = parse_lower_bound(o.lower_bound);
+  const SolverSettings settings = o.solver.settings();
   validate_settings(settings);
   if (!(o.exposure > 0)) throw OptionError(fmt::format("--exposure {} must be positive", o.exposure));
   if (o.lightmap.resolution < 8 || o.lightmap.resolution > 16384)
@@ -132,7 +108,7 @@ int run_bake(const BakeOptions& o) {
   }
   if (interrupt_requested()) throw Interrupted();
   solution.stats.seconds.total = std::chrono::duration<double>(Clock::now() - start).count();
-  write_json(stats_json(solution, plan), stage.dir() / "stats.json");
+  write_json(stats_json(solution, plan, settings), stage.dir() / "stats.json");
   stage.commit();
   progress.update("write", 1, 1);
   progress.done(o.outdir, solution.stats.seconds.total);

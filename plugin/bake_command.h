@@ -7,15 +7,14 @@
 
 #include "exporters/lightmap.h"
 #include "exporters/pov.h"
-#include "solver/settings.h"
+#include "plugin/solver_options.h"
 
 namespace penumbra {
 
 struct BakeOptions {
   std::string scene;            // the OBJ file
   std::string outdir;           // results, replaced as a whole when the run succeeds
-  SolverSettings solver;
-  std::string lower_bound = "sampled";
+  SolverOptions solver;
   std::string probe;            // CSV of points x,y,z,nx,ny,nz: writes OUTDIR/probe.csv
   bool vertex_colors = false;   // OUTDIR/mesh.ply and OUTDIR/mesh.gltf (vertex colours)
   bool lightmaps = false;       // OUTDIR/lightmaps/<object>.exr and OUTDIR/<scene>_lightmapped.obj
@@ -30,9 +29,6 @@ void setup_bake(CLI::App& app, BakeOptions& options);
 // Returns the process exit code; throws penumbra errors for main to report.
 int run_bake(const BakeOptions& options);
 
-// Settings shared by bake and study, registered once.
-void add_solver_options(CLI::App& command, SolverSettings& settings, std::string& lower_bound);
-LowerBound parse_lower_bound(const std::string& name);
 Camera read_camera(const std::string& file);
 
 }  // namespace penumbra

@@ -41,6 +41,13 @@ ProgressStyle parse_progress_style(const std::string& name) {
   throw OptionError(fmt::format("--progress '{}': choose auto, bar, plain or json", name));
 }
 
+void add_progress_option(CLI::App& command, std::string& style) {
+  command.add_option("--progress", style,
+                     "progress on stderr: auto (bar on a terminal, plain lines otherwise), bar, plain, or json (lines for "
+                     "the Blender add-on)")
+      ->capture_default_str();
+}
+
 ProgressDisplay::ProgressDisplay(ProgressStyle style) : style_(style) {}
 
 ProgressDisplay::~ProgressDisplay() { end_bar_line(); }

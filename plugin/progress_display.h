@@ -15,6 +15,8 @@
 #include <mutex>
 #include <string>
 
+#include <CLI/CLI.hpp>
+
 #include "solver/progress.h"
 
 namespace penumbra {
@@ -23,6 +25,9 @@ enum class ProgressStyle { bar, plain, json };
 
 // "auto" picks bar on a terminal and plain otherwise.
 ProgressStyle parse_progress_style(const std::string& name);
+
+// --progress, as bake and study take it.
+void add_progress_option(CLI::App& command, std::string& style);
 
 class ProgressDisplay : public ProgressObserver {
  public:

@@ -1,45 +1,168 @@
-// Every knob of the solver, with its default and meaning in one place; the command line
-// (plugin/bake_command.cpp) exposes each under the same name and README.md lists them.
+// Every knob of the solver. Each is defined once: its default is the member's initialiser in
+// SolverSettings, its name and meaning are its row of solver_setting_table(). `penumbra bake --help`
+// and stats.json's "settings" are made from the table; tests/options_test.py checks README.md's
+// options table against --help.
 #pragma once
 
+#include <charconv>
 #include <cstddef>
 #include <string>
+#include <system_error>
+#include <type_traits>
+#include <variant>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "solver/errors.h"
 
 namespace penumbra {
 
-// The form factor a link carries into the solve.
-enum class Transport {
-  mean,      // the samples' mean <k> Aj (unbiased; the oracles keep their bounds and decisions)
-  midpoint,  // TEB's middle value (k_max + k_min)/2 Aj for teb and tebw, as in the seed's tables
-};
-
-// How values at output points (texels, vertices, probes) are made from the solved hierarchy.
-enum class Reconstruction {
-  gather,  // final gather: links whose light may vary over their receiver are evaluated at the point
-  smooth,  // linear interpolation of the leaves' constant radiosity over the conforming mesh
-};
-
-enum class LowerBound {
-  sampled,  // k_min is the smallest sampled kernel value: bound and TEB's middle value use it
-  zero,     // the seed's M3/M4 runs: k_min = 0 in the bound and in TEB's middle value (F~ = k_max A / 2)
-};
+enum class Transport { mean, midpoint };
+enum class Reconstruction { gather, smooth };
+enum class LowerBound { sampled, zero };
 
 struct SolverSettings {
-  std::string oracle = "tebw";        // ceb | teb | cebw | tebw | bf (refinement_oracle.h)
-  double eps = 0.01;                  // Feps: a link is accepted when the oracle's bound is <= eps
-  double T = 45;                      // weight of the penumbra in W(x) = T Vx (1 - Vx) + 1
-  int samples = 16;                   // kernel sample pairs per link (stratified, fixed seed)
-  double min_area = 0;                // elements this small are not split; 0 = 1e-5 x total area
+  std::string oracle = "tebw";
+  double eps = 0.01;
+  double T = 45;
+  int samples = 16;
+  double min_area = 0;
   LowerBound lower_bound = LowerBound::sampled;
-  double tol = 1e-4;                  // stop when the bound on the remaining error, relative to max B, is below
-  int threads = 0;                    // 0 = all cores; results are the same bits for every count
-  int max_iterations = 200000;        // sweeps at most; reaching it is a warning, not an error
-  std::size_t max_links = 0;          // 0 = no limit; else refinement coarsens (eps doubled) to fit
-  std::size_t memory_budget_mb = 0;   // 0 = no limit; likewise for the hierarchy's estimated memory
+  double tol = 1e-4;
+  int threads = 0;
+  int max_iterations = 200000;
+  std::size_t max_links = 0;
+  std::size_t memory_budget_mb = 0;
   Transport transport = Transport::mean;
   Reconstruction reconstruction = Reconstruction::gather;
-  double gather_eps = 0.002;          // gather a link where its light may vary over the receiver by more than this x max B
-  int gather_rays = 16;               // shadow rays per gathered link and point (more where they disagree)
+  double gather_eps = 0.002;
+  int gather_rays = 16;
 };
+
+template <class Choice>
+struct ChoiceName {
+  Choice value;
+  const char* name;
+};
+
+inline const std::vector<ChoiceName<LowerBound>>& choice_names(LowerBound) {
+  static const std::vector<ChoiceName<LowerBound>> names{{LowerBound::sampled, "sampled"}, {LowerBound::zero, "zero"}};
+  return names;
+}
+inline const std::vector<ChoiceName<Transport>>& choice_names(Transport) {
+  static const std::vector<ChoiceName<Transport>> names{{Transport::mean, "mean"}, {Transport::midpoint, "midpoint"}};
+  return names;
+}
+inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstruction) {
+  static const std::vector<ChoiceName<Reconstruction>> names{{Reconstruction::gather, "gather"}, {Reconstruction::smooth, "smooth"}};
+  return names;
+}
+
+using SettingMember = std::variant<std::string SolverSettings::*, double SolverSettings::*, int SolverSettings::*,
+                                   std::size_t SolverSettings::*, LowerBound SolverSettings::*, Transport SolverSettings::*,
+                                   Reconstruction SolverSettings::*>;
+
+struct SolverSettingRow {
+  const char* name;      // the option is --name; stats.json's "settings" key is name
+  SettingMember member;
+  const char* meaning;   // what --help and README.md say
+};
+
+// One row per member of SolverSettings, in the order --help lists them.
+inline const std::vector<SolverSettingRow>& solver_setting_table() {
+  using S = SolverSettings;
+  static const std::vector<SolverSettingRow> table{
+      {"oracle", &S::oracle,
+       "refinement criterion: ceb, teb, cebw, tebw (the seed's four) or bf (Hanrahan's brightness-weighted)"},
+      {"eps", &S::eps,
+       "Feps: a link is accepted when the oracle's error bound is at most this. The bound is per link, so a receiver "
+       "with many links (a floor just under an emitter far larger than it) can be off by more: see docs/results.md, "
+       "\"Hard cases\""},
+      {"T", &S::T, "penumbra weight in W = T·V(1−V) + 1 (weighted oracles only)"},
+      {"samples", &S::samples, "kernel sample pairs per link (stratified, fixed seed)"},
+      {"min-area", &S::min_area, "smallest element area in scene units²; 0 means 1e-5 × the scene's total area"},
+      {"lower-bound", &S::lower_bound,
+       "sampled: the kernel's lower bound is its smallest sample. zero: the seed's M3/M4 setting, k_min = 0 in the "
+       "bound and in TEB's middle value, so TEB transports k_max·A/2 (biased high); offered for reproducing the seed"},
+      {"tol", &S::tol,
+       "the solve stops when the bound on its remaining error, ‖ΔB‖·ρ/(1−ρ), is below this fraction of the largest "
+       "radiosity"},
+      {"threads", &S::threads, "worker threads (0 = all cores); results are the same bits for any count"},
+      {"max-iterations", &S::max_iterations, "solve sweeps at most (reaching it is a warning)"},
+      {"max-links", &S::max_links,
+       "link budget (0 = none); when reached, refinement starts again coarser (twice the Feps, four times the "
+       "minimum area), with a warning, down to unsubdivided patches"},
+      {"memory-budget", &S::memory_budget_mb,
+       "budget of the hierarchy's estimated memory in MiB (0 = none); when reached, the same as for --max-links"},
+      {"transport", &S::transport,
+       "form factor a link carries: mean = the samples' mean <k>·Aj, unbiased (default); midpoint = TEB's middle "
+       "value (k_max+k_min)/2·Aj for teb/tebw, as in the seed's tables"},
+      {"reconstruction", &S::reconstruction,
+       "values at output points: gather = final gather at each texel, vertex and probe of the links whose light may "
+       "vary over their receiver (default); smooth = linear interpolation of the leaves over the crack-free mesh"},
+      {"gather-eps", &S::gather_eps,
+       "gather a link at the point where its light may vary over the receiver by more than this fraction of the "
+       "largest radiosity"},
+      {"gather-rays", &S::gather_rays, "shadow rays per gathered link and point; where they disagree, four times as many"},
+  };
+  return table;
+}
+
+// The row of option --name; throws Error for a name the table lacks (a bug in the caller).
+inline const SolverSettingRow& solver_setting(const std::string& name) {
+  for (const SolverSettingRow& row : solver_setting_table())
+    if (name == row.name) return row;
+  throw Error("no solver setting is named '" + name + "'");
+}
+
+// A setting's value as the command line writes it: "0.01", "tebw", "mean".
+inline std::string setting_text(const SolverSettings& settings, const SolverSettingRow& row) {
+  return std::visit(
+      [&](auto member) -> std::string {
+        using Value = std::decay_t<decltype(settings.*member)>;
+        if constexpr (std::is_enum_v<Value>) {
+          for (const auto& choice : choice_names(Value{}))
+            if (choice.value == settings.*member) return choice.name;
+          throw Error(fmt::format("--{} holds a value without a name", row.name));
+        } else {
+          return fmt::format("{}", settings.*member);
+        }
+      },
+      row.member);
+}
+
+// Sets one setting from its command-line text; throws OptionError saying what the option takes.
+// Ranges are checked by validate_settings (solver/pipeline.h).
+inline void set_setting(SolverSettings& settings, const SolverSettingRow& row, const std::string& text) {
+  std::visit(
+      [&](auto member) {
+        using Value = std::decay_t<decltype(settings.*member)>;
+        if constexpr (std::is_same_v<Value, std::string>) {
+          settings.*member = text;
+        } else if constexpr (std::is_enum_v<Value>) {
+          std::string names;
+          for (const auto& choice : choice_names(Value{})) {
+            if (text == choice.name) {
+              settings.*member = choice.value;
+              return;
+            }
+            names += names.empty() ? choice.name : std::string(" or ") + choice.name;
+          }
+          throw OptionError(fmt::format("--{} '{}': choose {}", row.name, text, names));
+        } else {
+          Value value{};
+          const char* end = text.data() + text.size();
+          const auto [stop, error] = std::from_chars(text.data(), end, value);
+          if (text.empty() || error != std::errc() || stop != end)
+            throw OptionError(fmt::format("--{} '{}': expected {}", row.name, text,
+                                          std::is_floating_point_v<Value> ? "a number"
+                                          : std::is_signed_v<Value>       ? "a whole number"
+                                                                          : "a whole number, zero or more"));
+          settings.*member = value;
+        }
+      },
+      row.member);
+}
 
 }  // namespace penumbra
