@@ -53,8 +53,25 @@ target_link_libraries(penumbra_study PUBLIC penumbra_exporters)
 file(GLOB PENUMBRA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugin/*.cpp)
 add_executable(penumbra ${PENUMBRA_CLI_SOURCES})
 target_link_libraries(penumbra PRIVATE penumbra_study CLI11::CLI11 TBB::tbb)
+# The installed penumbra finds the study's scripts relative to itself; the build tree's, in the sources.
+include(GNUInstallDirs)
+set(PENUMBRA_STUDY_INSTALL_DIR ${CMAKE_INSTALL_DATADIR}/penumbra/study)
+file(RELATIVE_PATH PENUMBRA_STUDY_SCRIPTS_FROM_BIN ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_PREFIX}/${PENUMBRA_STUDY_INSTALL_DIR})
 target_compile_definitions(penumbra PRIVATE PENUMBRA_VERSION="${PROJECT_VERSION}"
-                           PENUMBRA_STUDY_SCRIPTS="${CMAKE_CURRENT_SOURCE_DIR}/study")
+                           PENUMBRA_STUDY_SCRIPTS_FROM_BIN="${PENUMBRA_STUDY_SCRIPTS_FROM_BIN}"
+                           PENUMBRA_BUILD_DIR="$<TARGET_FILE_DIR:penumbra>"
+                           PENUMBRA_SOURCE_STUDY_DIR="${CMAKE_CURRENT_SOURCE_DIR}/study")
+
+# `cmake --install BUILD --prefix P`: P/bin/penumbra, P/share/penumbra/study/*.py and, where the
+# sources have it, the Blender add-on in P/share/penumbra/blender_addon.
+install(TARGETS penumbra RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+file(GLOB PENUMBRA_STUDY_SCRIPTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/study/*.py)
+install(FILES ${PENUMBRA_STUDY_SCRIPTS} DESTINATION ${PENUMBRA_STUDY_INSTALL_DIR})
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/blender_addon)
+  install(DIRECTORY blender_addon/ DESTINATION ${CMAKE_INSTALL_DATADIR}/penumbra/blender_addon
+          PATTERN "__pycache__" EXCLUDE)
+endif()
 
 if(PENUMBRA_FUZZ)
   add_executable(scene_fuzzer tests/fuzz/scene_fuzzer.cpp)

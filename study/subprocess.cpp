@@ -1,4 +1,4 @@
-#include "plugin/subprocess.h"
+#include "study/subprocess.h"
 
 #include <fcntl.h>
 #include <spawn.h>
