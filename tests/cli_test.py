@@ -55,10 +55,22 @@ class CommandLine(unittest.TestCase):
 
     def test_bad_option_value(self):
         with tempfile.TemporaryDirectory() as d:
-            for bad in (["--eps", "-1"], ["--oracle", "xyz"], ["--samples", "0"], ["--lower-bound", "maybe"]):
+            for bad in (["--eps", "-1"], ["--oracle", "xyz"], ["--samples", "0"], ["--samples", "many"], ["--lower-bound", "maybe"],
+                        ["--max-links", "-1"], ["--gather-eps", "0.01x"]):
                 r = run("bake", example("m1"), "-o", os.path.join(d, "o"), *bad)
                 self.assertEqual(r.returncode, 2, bad)
                 self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+                self.assertFalse(os.path.exists(os.path.join(d, "o")))
+
+    def test_bad_choice_names_the_choices(self):
+        with tempfile.TemporaryDirectory() as d:
+            for option, choices in (("--transport", ["mean", "midpoint"]), ("--reconstruction", ["gather", "smooth"]),
+                                    ("--lower-bound", ["sampled", "zero"])):
+                r = run("bake", example("m1"), "-o", os.path.join(d, "o"), option, "sideways")
+                self.assertEqual(r.returncode, 2, option)
+                self.assertIn(option, r.stderr)
+                for choice in choices:
+                    self.assertIn(choice, r.stderr)
                 self.assertFalse(os.path.exists(os.path.join(d, "o")))
 
     def test_missing_file_names_it(self):
