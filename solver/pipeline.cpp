@@ -89,6 +89,8 @@ void validate_settings(const SolverSettings& s) {
   if (!(s.tol > 0) || !(s.tol < 1)) throw OptionError(fmt::format("--tol {} must be in (0, 1)", s.tol));
   if (s.threads < 0) throw OptionError(fmt::format("--threads {} must be zero (all cores) or positive", s.threads));
   if (s.max_iterations < 1) throw OptionError(fmt::format("--max-iterations {} must be positive", s.max_iterations));
+  if (!(s.gather_eps > 0) || !std::isfinite(s.gather_eps)) throw OptionError(fmt::format("--gather-eps {} must be a positive number", s.gather_eps));
+  if (s.gather_rays < 1 || s.gather_rays > 4096) throw OptionError(fmt::format("--gather-rays {} must be in 1..4096", s.gather_rays));
 }
 
 Solution solve_scene(const Scene& scene, const SolverSettings& settings, ProgressObserver* progress, EffectPlan* plan_out) {

@@ -18,7 +18,7 @@
 
 namespace penumbra {
 
-enum class Transport { mean, midpoint };
+enum class Transport { lambert, mean, midpoint };
 enum class Reconstruction { gather, smooth };
 enum class LowerBound { sampled, zero };
 
@@ -51,7 +51,7 @@ inline const std::vector<ChoiceName<LowerBound>>& choice_names(LowerBound) {
   return names;
 }
 inline const std::vector<ChoiceName<Transport>>& choice_names(Transport) {
-  static const std::vector<ChoiceName<Transport>> names{{Transport::mean, "mean"}, {Transport::midpoint, "midpoint"}};
+  static const std::vector<ChoiceName<Transport>> names{{Transport::lambert, "lambert"}, {Transport::mean, "mean"}, {Transport::midpoint, "midpoint"}};
   return names;
 }
 inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstruction) {
@@ -87,7 +87,7 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "bound and in TEB's middle value, so TEB transports k_max·A/2 (biased high); offered for reproducing the seed"},
       {"tol", &S::tol,
        "the solve stops when the bound on its remaining error, ‖ΔB‖·ρ/(1−ρ), is below this fraction of the largest "
-       "radiosity"},
+       "reflected radiosity (emission excluded)"},
       {"threads", &S::threads, "worker threads (0 = all cores); results are the same bits for any count"},
       {"max-iterations", &S::max_iterations, "solve sweeps at most (reaching it is a warning)"},
       {"max-links", &S::max_links,
@@ -96,8 +96,10 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
       {"memory-budget", &S::memory_budget_mb,
        "budget of the hierarchy's estimated memory in MiB (0 = none); when reached, the same as for --max-links"},
       {"transport", &S::transport,
-       "form factor a link carries: mean = the samples' mean <k>·Aj, unbiased (default); midpoint = TEB's middle "
-       "value (k_max+k_min)/2·Aj for teb/tebw, as in the seed's tables"},
+       "form factor a link carries: mean = the samples' kernel mean <k>·Aj, unbiased (default); lambert = Lambert's "
+       "exact point-to-polygon form factor averaged over the receiver's samples, times their visible fraction (no "
+       "sample can miss the kernel's peak; 2-3x the refinement time); midpoint = TEB's middle value "
+       "(k_max+k_min)/2·Aj for teb/tebw, as in the seed's tables"},
       {"reconstruction", &S::reconstruction,
        "values at output points: gather = final gather at each texel, vertex and probe of the links whose light may "
        "vary over their receiver (default); smooth = linear interpolation of the leaves over the crack-free mesh"},

@@ -23,7 +23,7 @@ struct KernelBounds {
 };
 
 struct OracleVerdict {
-  double form_factor;  // the oracle's own estimate (the seed's; Transport::mean carries <k> Aj instead)
+  double form_factor;  // the oracle's own estimate (carried only with Transport::midpoint)
   double bound;        // compared with Feps
 };
 

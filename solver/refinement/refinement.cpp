@@ -304,7 +304,7 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching) {
     bounds.source_brightness = brightness_of(from);
     bounds.receiver_reflectance = max_channel(scene_.material_of(to_patch).reflectance);
     OracleVerdict verdict = oracle_.judge(bounds);
-    if (settings_.transport == Transport::mean) verdict.form_factor = bounds.k_mean * bounds.source_area;
+    if (settings_.transport != Transport::midpoint) verdict.form_factor = bounds.k_mean * bounds.source_area;
     return verdict;
   };
   const auto record = [&](KernelBounds forward, KernelBounds backward) {
@@ -413,10 +413,10 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   }
   double forward = v.forward_carries ? v.forward.form_factor : 0.0;
   double backward = v.backward_carries ? v.backward.form_factor : 0.0;
-  if (!resolved && !touching) {
-    // Too small to split and still unresolved (a kernel peaked beyond what its samples show): transport
-    // the exact unoccluded point-to-polygon form factor averaged over the samples, scaled by their
-    // visible fraction, as touching elements do.
+  if (!touching && (settings_.transport == Transport::lambert || !resolved)) {
+    // Lambert's exact point-to-polygon form factor averaged over the samples, scaled by their visible
+    // fraction, as touching elements carry: no sample of the source can miss its kernel's peak. Too
+    // small to split and still unresolved, a link carries it whatever the transport.
     const Patch& pr = scene_.patches[r.patch];
     const Patch& ps = scene_.patches[s.patch];
     const auto r_polygon = r.polygon(), s_polygon = s.polygon();

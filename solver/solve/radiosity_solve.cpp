@@ -135,9 +135,11 @@ SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links
     if (progress && progress->cancelled()) throw Interrupted();
     const double change = sweeper.sweep();
     ++result.iterations;
-    double b_max = 0;
-    for (const Rgb& b : sweeper.radiosity()) b_max = std::max({b_max, b.r, b.g, b.b});
-    result.residual = b_max > 0 ? change * contraction / b_max : 0;
+    // Relative to the largest reflected radiosity, not the lamp's: what the receivers show is what must converge.
+    double reflected_max = 0;
+    for (std::size_t e = 0; e < flat.elements.size(); ++e)
+      reflected_max = std::max(reflected_max, max_channel(sweeper.radiosity()[e] - scene.material_of(scene.patches[flat.elements[e]->patch]).emission));
+    result.residual = reflected_max > 0 ? change * contraction / reflected_max : 0;
     if (!std::isfinite(result.residual)) throw NumericalError("the solve diverged (non-finite radiosity)");
     if (progress && result.iterations % 8 == 0) {
       // Progress in orders of magnitude of the error bound still to shed.
