@@ -30,3 +30,10 @@ endforeach()
 # the label runs them alone: ctest -L reference.
 set_tests_properties(path_tracer_test cornell_reference_test PROPERTIES LABELS reference)
 # --- end of the reference path tracer ------------------------------------------------------------
+
+# --- Installation (tests/install/) ---------------------------------------------------------------
+# `cmake --install` of this build into a temporary prefix, then the installed penumbra's study.
+add_test(NAME installed_study_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/install/installed_study.py)
+set_tests_properties(installed_study_test PROPERTIES TIMEOUT 900 ENVIRONMENT
+  "PENUMBRA_CMAKE=${CMAKE_COMMAND};PENUMBRA_BUILD_DIR=${PROJECT_BINARY_DIR};PENUMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+# --- end of installation -------------------------------------------------------------------------
