@@ -1,0 +1,1 @@
+"""Penumbra add-on core: scene export, the penumbra process and its results; no bpy."""
