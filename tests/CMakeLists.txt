@@ -37,3 +37,31 @@ add_test(NAME installed_study_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOUR
 set_tests_properties(installed_study_test PROPERTIES TIMEOUT 900 ENVIRONMENT
   "PENUMBRA_CMAKE=${CMAKE_COMMAND};PENUMBRA_BUILD_DIR=${PROJECT_BINARY_DIR};PENUMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 # --- end of installation -------------------------------------------------------------------------
+
+# --- Blender add-on (blender_addon/, tests/blender/) ---------------------------------------------
+# addon_core_test (the bpy-free core) is registered by the *_test.py glob above. The zip is built
+# once (a fixture); every tests/blender/NAME_blender.py then runs in Blender with the add-on
+# installed from that zip into a scratch user folder of its own. A missing Blender or POV-Ray
+# fails the tests. All of them: ctest -L blender.
+find_program(PENUMBRA_BLENDER blender)
+find_program(PENUMBRA_POVRAY povray)
+if(NOT PENUMBRA_BLENDER)
+  set(PENUMBRA_BLENDER blender)
+endif()
+if(NOT PENUMBRA_POVRAY)
+  set(PENUMBRA_POVRAY povray)
+endif()
+set(PENUMBRA_ADDON_ZIP ${PROJECT_BINARY_DIR}/blender/penumbra-blender-addon.zip)
+add_test(NAME blender_addon_zip COMMAND sh ${PROJECT_SOURCE_DIR}/scripts/build_addon.sh ${PENUMBRA_ADDON_ZIP})
+set_tests_properties(blender_addon_zip PROPERTIES FIXTURES_SETUP blender_addon LABELS blender)
+file(GLOB PENUMBRA_BLENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/blender/*_blender.py)
+foreach(test_script ${PENUMBRA_BLENDER_TESTS})
+  get_filename_component(test_name ${test_script} NAME_WE)
+  set(user_folder ${PROJECT_BINARY_DIR}/blender/${test_name})
+  add_test(NAME ${test_name} COMMAND ${PENUMBRA_BLENDER} -b --factory-startup -noaudio --python ${test_script}
+           -- --addon ${PENUMBRA_ADDON_ZIP} --penumbra $<TARGET_FILE:penumbra> --povray ${PENUMBRA_POVRAY})
+  set_tests_properties(${test_name} PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED blender_addon LABELS blender
+    ENVIRONMENT "BLENDER_USER_SCRIPTS=${user_folder}/scripts;BLENDER_USER_CONFIG=${user_folder}/config")
+endforeach()
+set_tests_properties(addon_core_test PROPERTIES LABELS blender)
+# --- end of the Blender add-on -------------------------------------------------------------------

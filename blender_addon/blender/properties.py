@@ -25,6 +25,9 @@ class PenumbraSceneSettings(bpy.types.PropertyGroup):
     T: FloatProperty(
         name="T", description="Penumbra weight T in W = T V(1-V) + 1 (weighted oracles)",
         default=45.0, min=0.0, max=1000.0)
+    samples: IntProperty(
+        name="Samples", description="Kernel sample pairs per link; more resolve shadows more exactly",
+        default=16, min=1, max=1024)
     target: EnumProperty(
         name="Target", description="What the bake produces", default="VERTEX_COLORS",
         items=[("VERTEX_COLORS", "Vertex Colors", "A color attribute 'Penumbra'"),

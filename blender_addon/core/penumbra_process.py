@@ -53,6 +53,7 @@ class BakeOptions:
     oracle: str = "tebw"
     eps: float = 0.01
     T: float = 45.0
+    samples: int = 16
     vertex_colors: bool = True
     lightmaps: bool = False
     lightmap_resolution: int = 512
@@ -63,6 +64,7 @@ class BakeOptions:
 def bake_command(executable, obj_path, output_directory, options):
     command = [executable, "bake", obj_path, "-o", output_directory, "--progress", "json",
                "--oracle", options.oracle, "--eps", repr(options.eps), "--T", repr(options.T),
+               "--samples", str(options.samples),
                "--threads", str(options.threads), "--tol", repr(options.tol), "--exposure", repr(DISPLAY_EXPOSURE), "--pov"]
     if options.vertex_colors:
         command.append("--vertex-colors")

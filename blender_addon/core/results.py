@@ -99,8 +99,9 @@ def read_lightmaps(lightmapped_obj):
 def baked_over(lightmap, exported_uvs):
     """True when Penumbra kept the exported UVs (it makes its own atlas when they overlap).
 
-    The UVs go out and come back in the shortest form that reads as the same double,
-    so the comparison is exact.
+    The UVs go out exactly and Penumbra holds them in single precision, so the single-precision
+    values compare exactly.
     """
-    exported = {tuple(uv) for uv in np.asarray(exported_uvs, dtype=float).tolist()}
-    return len(lightmap.uvs) > 0 and all(tuple(uv) in exported for uv in lightmap.uvs.tolist())
+    exported = {tuple(uv) for uv in np.asarray(exported_uvs, dtype=np.float32).tolist()}
+    kept = lightmap.uvs.astype(np.float32).tolist()
+    return len(kept) > 0 and all(tuple(uv) in exported for uv in kept)

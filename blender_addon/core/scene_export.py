@@ -242,7 +242,7 @@ def surface_text(name, surface, material_names, vertex_base, uv_base):
     positions = to_obj_frame(surface.positions)
     parts = [f"o {name}\n", "".join(f"v {x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in positions)]
     if surface.corner_uvs is not None:
-        # Shortest exact form: Penumbra's lightmapped OBJ gives back these doubles (results.baked_over).
+        # Exact, so that results.baked_over can recognise them in Penumbra's lightmapped OBJ.
         parts.append("".join(f"vt {u!r} {v!r}\n" for u, v in surface.corner_uvs.astype(float).tolist()))
     starts = np.concatenate([[0], np.cumsum(surface.face_sizes)[:-1]])
     order = np.argsort(surface.face_materials, kind="stable")  # one usemtl per material

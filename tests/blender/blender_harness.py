@@ -107,10 +107,10 @@ def block(name, centre, size, angle_degrees, colour):
     return mesh_object(name, vertices, faces, colour)
 
 
-# The light hangs 2 cm below the ceiling; a 0.2 m square covers 1% of the ceiling, which it shades
-# in Penumbra (where it is a surface) and not in Cycles (where lights are not).
-LIGHT_SIZE = 0.2
-LIGHT_POWER = 1.6  # watts: Ke = P / (4 A) = 10
+# The light hangs 2 cm below the ceiling. It is small because in Penumbra it is a surface, which
+# shades the ceiling behind it from the bright floor below, and in Cycles it is not.
+LIGHT_SIZE = 0.1
+LIGHT_POWER = 1.0  # watts: Ke = P / (4 A) = 25
 LIGHT_HEIGHT = 1.98
 SHORT_BLOCK = dict(centre=(0.4, -0.35), size=(0.55, 0.55, 0.6), angle=17)
 TALL_BLOCK = dict(centre=(-0.35, 0.3), size=(0.55, 0.55, 1.2), angle=-20)
