@@ -37,7 +37,7 @@ struct SolverSettings {
   Transport transport = Transport::mean;
   Reconstruction reconstruction = Reconstruction::gather;
   double gather_eps = 0.002;
-  int gather_rays = 16;
+  int gather_rays = 32;
 };
 
 template <class Choice>
@@ -74,7 +74,8 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
   using S = SolverSettings;
   static const std::vector<SolverSettingRow> table{
       {"oracle", &S::oracle,
-       "refinement criterion: ceb, teb, cebw, tebw (the seed's four) or bf (Hanrahan's brightness-weighted)"},
+       "refinement criterion: ceb, teb, cebw, tebw (the seed's four), bf (Hanrahan's brightness-weighted) or "
+       "tebw-light (TEBW's bound in units of light: times the receiver's reflectance and the source's radiosity)"},
       {"eps", &S::eps,
        "Feps: a link is accepted when the oracle's error bound is at most this. The bound is per link, so a receiver "
        "with many links (a floor just under an emitter far larger than it) can be off by more: see docs/results.md, "
@@ -101,12 +102,15 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "sample can miss the kernel's peak; 2-3x the refinement time); midpoint = TEB's middle value "
        "(k_max+k_min)/2·Aj for teb/tebw, as in the seed's tables"},
       {"reconstruction", &S::reconstruction,
-       "values at output points: gather = final gather at each texel, vertex and probe of the links whose light may "
-       "vary over their receiver (default); smooth = linear interpolation of the leaves over the crack-free mesh"},
+       "values at output points: gather = final gather at each texel, vertex and probe of the direct light from every "
+       "emitter and of the links whose light may vary over their receiver (default); smooth = linear interpolation "
+       "of the leaves over the crack-free mesh"},
       {"gather-eps", &S::gather_eps,
        "gather a link at the point where its light may vary over the receiver by more than this fraction of the "
-       "largest radiosity"},
-      {"gather-rays", &S::gather_rays, "shadow rays per gathered link and point; where they disagree, four times as many"},
+       "largest reflected radiosity (emission excluded)"},
+      {"gather-rays", &S::gather_rays,
+       "shadow rays from each point toward each emitter, and toward each source patch of a gathered link its samples "
+       "saw partly blocked; where they disagree, four times as many"},
   };
   return table;
 }

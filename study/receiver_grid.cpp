@@ -59,7 +59,7 @@ ReceiverGrid make_receiver_grid(const Scene& scene, const std::string& receiver,
 std::vector<Rgb> sample_grid(const Solution& solution, const ReceiverGrid& grid) {
   std::vector<Rgb> values(grid.points.size(), Rgb(0.0));
   for (std::size_t k = 0; k < grid.points.size(); ++k)
-    if (grid.patch[k] >= 0) values[k] = radiosity_at(solution.mesh, grid.patch[k], grid.points[k]);
+    if (grid.patch[k] >= 0) values[k] = solution.radiosity_at(grid.patch[k], grid.points[k]);
   return values;
 }
 

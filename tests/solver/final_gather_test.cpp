@@ -1,0 +1,86 @@
+// The final gather against exact answers: M3's floor against the exact direct light (Lambert's
+// formula over the unoccluded part of the emitter, study/exact_reference, itself checked against
+// brute force), and M1/M2 against their closed-form form factors, at the defaults.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "study/exact_reference.h"
+#include "study/receiver_grid.h"
+#include "tests/solver/test_scenes.h"
+
+namespace penumbra {
+namespace {
+
+using testing::load_example;
+using testing::object_index;
+
+// RMS over M3's 64 x 64 floor grid of the error against the exact radiosity, relative to its maximum.
+double m3_floor_rms(const Solution& s, const Scene& scene) {
+  const ReceiverGrid grid = make_receiver_grid(scene, "floor", 64);
+  const auto setup = exact_direct_setup(scene, object_index(scene, "floor"));
+  EXPECT_TRUE(setup && setup->exact_radiosity);
+  const Rgb kd = scene.materials[scene.patches[setup->receiver_patches[0]].material].reflectance;
+  double sum = 0, peak = 0;
+  int count = 0;
+  for (std::size_t k = 0; k < grid.points.size(); ++k) {
+    if (grid.patch[k] < 0) continue;
+    const double exact = exact_direct_radiosity(*setup, grid.points[k], grid.normal, kd).r;
+    const double got = s.radiosity_at(grid.patch[k], grid.points[k]).r;
+    EXPECT_TRUE(std::isfinite(got));
+    sum += (got - exact) * (got - exact);
+    peak = std::max(peak, exact);
+    ++count;
+  }
+  return std::sqrt(sum / count) / peak;
+}
+
+TEST(FinalGather, M3FloorIsCloserToTheExactAnswerThanTheSmoothReconstruction) {
+  const Scene scene = load_example("m3");
+  SolverSettings gathered;
+  SolverSettings smooth;
+  smooth.reconstruction = Reconstruction::smooth;
+  const Solution g = solve_scene(scene, gathered);
+  const Solution s = solve_scene(scene, smooth);
+  const double gather_rms = m3_floor_rms(g, scene), smooth_rms = m3_floor_rms(s, scene);
+  EXPECT_LT(gather_rms, 0.5 * smooth_rms) << "gather " << gather_rms << ", smooth " << smooth_rms;
+  EXPECT_LT(gather_rms, 0.005);
+  EXPECT_GT(g.gather_rays(), 0u);  // shadow rays from the points, toward the light
+}
+
+// Mean over an n x n grid of cell centres of one quad patch, through the point evaluation outputs use.
+double gathered_patch_mean(const Solution& s, int patch, int n) {
+  const Patch& p = s.scene->patches[patch];
+  double sum = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      const double u = (i + 0.5) / n, v = (j + 0.5) / n;
+      const Vec3 x = (1 - u) * (1 - v) * p.corners[0] + u * (1 - v) * p.corners[1] + u * v * p.corners[2] + (1 - u) * v * p.corners[3];
+      sum += s.radiosity_at(patch, x).r;
+    }
+  return sum / (n * n);
+}
+
+struct Exact {
+  const char* scene;
+  const char* receiver;
+  double form_factor;  // shared/reference-data.md
+};
+
+// With the source emitting Ke = 1, the receiver's radiosity is Kd (0.5) times its form factor: at the
+// defaults, the solve's leaf mean and the gathered mean are both within 0.5% of the exact value.
+TEST(FinalGather, M1AndM2AtTheDefaultsWithinHalfAPercentOfTheExactFormFactor) {
+  for (const Exact& e : {Exact{"m1", "receiver", 0.199824895698}, Exact{"m2", "floor", 0.200043776075}}) {
+    SCOPED_TRACE(e.scene);
+    const Scene scene = load_example(e.scene);
+    const Solution s = solve_scene(scene, SolverSettings{});
+    const int receiver = object_index(scene, e.receiver);
+    EXPECT_NEAR(s.object_mean_radiosity(receiver).r / 0.5, e.form_factor, 0.005 * e.form_factor);
+    int patch = 0;
+    while (scene.patches[patch].object != receiver) ++patch;
+    EXPECT_NEAR(gathered_patch_mean(s, patch, 48) / 0.5, e.form_factor, 0.005 * e.form_factor);
+  }
+}
+
+}  // namespace
+}  // namespace penumbra
