@@ -135,8 +135,10 @@ class BakeSession:
             time.sleep(0.05)
 
     def cancel(self):
-        self.process.cancel()
+        """Stops penumbra and puts back what the bake changed; returns penumbra's exit status."""
+        exit_code = self.process.cancel()
         self._abandon()
+        return exit_code
 
     def _abandon(self):
         self.uv_changes.restore()

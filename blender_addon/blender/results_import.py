@@ -44,9 +44,13 @@ def remove_adaptive_object(obj):
     adaptive = result.adaptive_object
     if adaptive is not None:
         mesh = adaptive.data
+        shown = [material for material in mesh.materials if material is not None]
         bpy.data.objects.remove(adaptive)
         if mesh.users == 0:
             bpy.data.meshes.remove(mesh)
+        for material in shown:
+            if material.users == 0:
+                bpy.data.materials.remove(material)
         obj.hide_render = result.was_hidden_render
         if obj.name in bpy.context.view_layer.objects:
             obj.hide_set(result.was_hidden)

@@ -59,6 +59,8 @@ def empty_scene():
             collection.remove(block)
     scene = bpy.context.scene
     scene.world = None
+    for setting in scene.penumbra.bl_rna.properties.keys():
+        scene.penumbra.property_unset(setting)
     return scene
 
 
@@ -138,6 +140,21 @@ def cornell_scene():
     camera.data.lens_unit, camera.data.angle = "FOV", math.radians(40)
     scene.collection.objects.link(camera)
     scene.camera = camera
+    return scene
+
+
+def small_scene():
+    """A floor with a block on it under a square area light: quick to bake."""
+    scene = empty_scene()
+    grid_quad("Floor", (-1, -1, 0), (2, 0, 0), (0, 2, 0), 4, WHITE)
+    block("Block", (0.3, 0.2), (0.4, 0.4, 0.5), 10, RED)
+    light = bpy.data.lights.new("Light", "AREA")
+    light.shape, light.size, light.energy = "SQUARE", 0.5, 20.0
+    light_object = bpy.data.objects.new("Light", light)
+    light_object.location = (0.0, 0.0, 1.5)
+    scene.collection.objects.link(light_object)
+    settings = scene.penumbra
+    settings.oracle, settings.eps, settings.resolution = "ceb", 0.05, 32
     return scene
 
 
