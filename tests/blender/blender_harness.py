@@ -8,6 +8,7 @@ scene states, and runs unittest cases so that any failure exits Blender with sta
 import argparse
 import math
 import os
+import shutil
 import sys
 import tempfile
 import unittest
@@ -27,7 +28,7 @@ def arguments():
     parser.add_argument("--addon", required=True, help="the add-on zip made by scripts/build_addon.sh")
     parser.add_argument("--penumbra", required=True, help="the penumbra executable")
     parser.add_argument("--povray", default="povray", help="the POV-Ray executable")
-    return parser.parse_args(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else [])
+    return parser.parse_known_args(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else [])[0]
 
 
 ARGUMENTS = arguments()
@@ -187,14 +188,20 @@ def image_pixels(image):
     return pixels.reshape(image.size[1], image.size[0], 4)
 
 
+SCRATCH_DIRECTORIES = []
+
+
+def scratch_directory():
+    """A new folder, removed when the tests end."""
+    SCRATCH_DIRECTORIES.append(tempfile.mkdtemp(prefix="penumbra_blender_test_"))
+    return SCRATCH_DIRECTORIES[-1]
+
+
 def run(*cases):
     """Runs the test cases; exits Blender with status 1 unless every test passed."""
     install_addon()
     suite = unittest.TestSuite(unittest.defaultTestLoader.loadTestsFromTestCase(case) for case in cases)
     outcome = unittest.TextTestRunner(stream=sys.stdout, verbosity=2).run(suite)
-    sys.stdout.flush()
-    os._exit(0 if outcome.wasSuccessful() and outcome.testsRun > 0 else 1)
-
-
-def scratch_directory():
-    return tempfile.mkdtemp(prefix="penumbra_blender_test_")
+    for directory in SCRATCH_DIRECTORIES:
+        shutil.rmtree(directory, ignore_errors=True)
+    sys.exit(0 if outcome.wasSuccessful() and outcome.testsRun > 0 else 1)
