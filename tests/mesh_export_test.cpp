@@ -1,5 +1,5 @@
 // The vertex-colour meshes read back by independent readers: a PLY parser written here from the
-// format's specification, tinygltf's loader, and Blender's own importers when Blender is installed.
+// format's specification, tinygltf's loader, and Blender's own importers (Blender must be on PATH).
 #include <gtest/gtest.h>
 
 #include <array>
@@ -227,7 +227,7 @@ TEST(PlyExport, FacesAreTheMeshTriangles) {
 }
 
 TEST(PlyExport, BlenderImportsIt) {
-  if (!blender_installed()) GTEST_SKIP() << "blender is not installed";
+  if (!blender_installed()) FAIL() << "blender is not on PATH: the Blender import cannot be checked";
   TwoObjectScene fixture;
   const fs::path dir = fresh_directory("ply_blender");
   write_ply(fixture.solution, dir / "scene.ply");
@@ -357,7 +357,7 @@ TEST(GltfExport, AttributesReproduceTheMesh) {
 // Blender 3.4's default import_shading='NORMALS' uses np.bool, which Debian's NumPy 1.24 no longer
 // has; flat shading skips that code and suits baked light, which needs no shading normals.
 TEST(GltfExport, BlenderImportsObjectsWithVertexColours) {
-  if (!blender_installed()) GTEST_SKIP() << "blender is not installed";
+  if (!blender_installed()) FAIL() << "blender is not on PATH: the Blender import cannot be checked";
   TwoObjectScene fixture;
   const fs::path dir = fresh_directory("gltf_blender");
   write_gltf(fixture.solution, dir / "scene.gltf");
