@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "solver/errors.h"
 #include "solver/scene/scene.h"
 #include "solver/solution.h"
 
@@ -387,6 +388,124 @@ TEST(ConformingMesh, PatchesWithoutSharedIdsOrMaterialStaySeparate) {
     EXPECT_DOUBLE_EQ(radiosity_at(mesh, 0, {1, 0.5, 0}).x, 1);
     EXPECT_DOUBLE_EQ(radiosity_at(mesh, 1, {1, 0.5, 0}).x, 3);
   }
+}
+
+// A tilted parallelogram and a tilted triangle far from the origin, refined toward a point each so
+// that their meshes have thousands of triangles, many of them thin fans around hanging vertices.
+struct GradedTiltedScene {
+  Scene scene;
+  Leaves leaves;
+  ConformingMesh mesh;
+  std::vector<std::array<Vec3, 4>> outlines;  // each patch's corners
+
+  GradedTiltedScene() {
+    const Vec3 origin{1000.25, -300.5, 42.125};
+    const Vec3 u{0.9, 0.35, -0.2}, v{-0.25, 0.6, 0.75};
+    scene = make_scene({{origin, origin + u, origin + u + v, origin + v},
+                        {origin + 1.5 * u, origin + 2.5 * u, origin + 1.8 * u + v}});
+    for (int p = 0; p < 2; ++p) {
+      const Patch& patch = scene.patches[p];
+      outlines.push_back(patch.corners);
+      const Vec3 focus = patch.corners[0] + 0.37 * (patch.corners[1] - patch.corners[0]) +
+                         0.41 * (patch.corners[2] - patch.corners[1]);
+      std::vector<Leaf> patch_leaves;
+      refine(whole_patch(scene, p), 0,
+             [&](const Leaf& leaf, int depth) {
+               return depth < 9 && glm::length(leaf_centre(leaf) - focus) < 0.8 * std::pow(0.55, depth);
+             },
+             patch_leaves);
+      leaves.add_patch(patch_leaves);
+    }
+    leaves.sample([&](const Vec3& p) { return linear_field(p - origin); });
+    mesh = build_conforming_mesh(scene, leaves.leaves, leaves.patch_begin);
+  }
+};
+
+void expect_same_bits(const Rgb& actual, const Rgb& expected, const Vec3& point) {
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(actual[c], expected[c]) << "channel " << c << " at (" << point.x << ", " << point.y << ", "
+                                      << point.z << ")";
+  }
+}
+
+TEST(PatchTriangleGrid, GivesTheBitsOfTheSearchOfEveryTriangle) {
+  const GradedTiltedScene fixture;
+  const ConformingMesh& mesh = fixture.mesh;
+  ASSERT_EQ(mesh.patch_grid.size(), 2u);
+  ASSERT_GE(mesh.patch_grid[0], 0) << "the refined parallelogram has a grid";
+  ASSERT_GE(mesh.patch_grid[1], 0) << "the refined triangle has a grid";
+  ConformingMesh without_grids = mesh;
+  without_grids.patch_grid.clear();
+  without_grids.grids.clear();
+
+  std::vector<std::pair<int, Vec3>> points;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int patch = mesh.triangle_patch[t];
+    const std::array<int, 3>& tri = mesh.triangles[t];
+    const Vec3 &a = mesh.positions[tri[0]], &b = mesh.positions[tri[1]], &c = mesh.positions[tri[2]];
+    // Vertices, edge midpoints and an interior point: the shared edges are where triangles tie.
+    for (const Vec3& p : {a, 0.5 * (a + b), 0.5 * (b + c), (a + b + c) / 3.0}) points.push_back({patch, p});
+  }
+  const Vec3 normal = fixture.scene.patches[0].normal;
+  for (int patch = 0; patch < 2; ++patch) {
+    const std::array<Vec3, 4>& corners = fixture.outlines[patch];
+    const Vec3 centre = (corners[0] + corners[1] + corners[2]) / 3.0;
+    for (int i = 0; i <= 40; ++i) {
+      for (int j = 0; j <= 40; ++j) {
+        // A lattice over and around the patch, in the plane and at heights up to far off it.
+        const Vec3 in_plane =
+            centre + (i / 20.0 - 1) * (corners[1] - corners[0]) + (j / 20.0 - 1) * (corners[2] - corners[1]);
+        for (double height : {0.0, 1e-12, -3e-7, 0.01, -0.4, 50.0}) {
+          points.push_back({patch, in_plane + height * normal});
+        }
+      }
+    }
+  }
+  ASSERT_GT(points.size(), 20000u);
+  for (const auto& [patch, point] : points) {
+    expect_same_bits(radiosity_at(mesh, patch, point), radiosity_at(without_grids, patch, point), point);
+  }
+}
+
+// The unit square's mesh made by hand with its vertices up to 1e-3 off the square's plane, so that a
+// point well above it projects into triangles a cell away from where it stands.
+TEST(PatchTriangleGrid, TrianglesTiltedOffThePlaneKeepTheirBits) {
+  const Scene scene = make_scene({kUnitSquare});
+  ConformingMesh mesh;
+  const int cuts = 12;
+  for (int j = 0; j <= cuts; ++j) {
+    for (int i = 0; i <= cuts; ++i) {
+      mesh.positions.push_back({double(i) / cuts, double(j) / cuts, 1e-3 * ((7 * i + 3 * j) % 5 - 2) / 2});
+      mesh.radiosity.push_back(Rgb((i * j) % 4, (i + 2 * j) % 3, 1));
+      mesh.vertex_patch.push_back(0);
+    }
+  }
+  const auto index = [&](int i, int j) { return j * (cuts + 1) + i; };
+  for (int j = 0; j < cuts; ++j) {
+    for (int i = 0; i < cuts; ++i) {
+      mesh.triangles.push_back({index(i, j), index(i + 1, j), index(i + 1, j + 1)});
+      mesh.triangles.push_back({index(i, j), index(i + 1, j + 1), index(i, j + 1)});
+    }
+  }
+  mesh.triangle_patch.assign(mesh.triangles.size(), 0);
+  mesh.patch_triangle_begin = {0, mesh.triangles.size()};
+  const ConformingMesh without_grids = mesh;
+  index_patch_triangles(scene, mesh);
+  for (int i = 0; i <= 100; ++i) {
+    for (int j = 0; j <= 100; ++j) {
+      for (double height : {0.0, 2e-4, 0.05, -0.4, 1.0, -2.0, 3.0}) {
+        const Vec3 point{i / 100.0, j / 100.0, height};
+        expect_same_bits(radiosity_at(mesh, 0, point), radiosity_at(without_grids, 0, point), point);
+      }
+    }
+  }
+}
+
+TEST(PatchTriangleGrid, RangesThatMissTheScenesPatchesThrow) {
+  const GradedTiltedScene fixture;
+  ConformingMesh mesh = fixture.mesh;
+  mesh.patch_triangle_begin.pop_back();
+  EXPECT_THROW(index_patch_triangles(fixture.scene, mesh), Error);
 }
 
 // Floor (y = 0, facing +y) and wall (x = 0, facing +x) meeting along the z axis, sharing its vertices.

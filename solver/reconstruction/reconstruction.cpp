@@ -5,7 +5,9 @@
 #include <cstdint>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <unordered_map>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -21,6 +23,10 @@ constexpr double kWeldNormalCosine = 0.99984769515639124;  // cos(1 degree)
 constexpr double kRelativeWeldTolerance = 1e-9;
 // A patch is found from a probe whose normal is within 60 degrees of its own.
 constexpr double kLocateNormalCosine = 0.5;
+// Patches with fewer triangles are searched whole: a grid would not pay for itself.
+constexpr std::size_t kTrianglesWorthAGrid = 16;
+// A grid has about one cell per triangle, and at most this many a side.
+constexpr int kMaxGridSide = 256;
 
 class DisjointSets {
  public:
@@ -250,6 +256,151 @@ TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3
   return result(1 - v - w, v, w, true);
 }
 
+// The triangle radiosity_at interpolates over, as triangles are visited in increasing order: the
+// first whose interior the point projects into, else the first nearest.
+class NearestTriangle {
+ public:
+  explicit NearestTriangle(std::size_t first) : triangle_(first) {}
+
+  // True when the point projects into the triangle: no later triangle can replace it.
+  bool visit(const ConformingMesh& mesh, const Vec3& point, std::size_t t) {
+    const std::array<int, 3>& tri = mesh.triangles[t];
+    const TrianglePoint candidate = closest_point_on_triangle(point, mesh.positions[tri[0]],
+                                                              mesh.positions[tri[1]], mesh.positions[tri[2]]);
+    if (candidate.inside || candidate.distance_squared < best_.distance_squared) {
+      best_ = candidate;
+      triangle_ = t;
+    }
+    return candidate.inside;
+  }
+
+  double distance_squared() const { return best_.distance_squared; }
+
+  Rgb radiosity(const ConformingMesh& mesh) const {
+    const std::array<int, 3>& tri = mesh.triangles[triangle_];
+    return best_.weights.x * mesh.radiosity[tri[0]] + best_.weights.y * mesh.radiosity[tri[1]] +
+           best_.weights.z * mesh.radiosity[tri[2]];
+  }
+
+ private:
+  TrianglePoint best_{Vec3(0.0), std::numeric_limits<double>::infinity(), false};
+  std::size_t triangle_;
+};
+
+// The grid of one patch's triangles [begin, end), or nothing when some triangle leaves the patch's
+// plane so far that no point could rely on its cell. Padding: a triangle binned elsewhere lies more
+// than `padding` beyond a point's cell, so it is farther than that from the point, and the point,
+// within max_height of the plane, cannot project into it across the small tilt of the triangles.
+std::optional<PatchTriangleGrid> grid_of_patch(const ConformingMesh& mesh, const Patch& patch, std::size_t begin,
+                                               std::size_t end) {
+  PatchTriangleGrid grid;
+  grid.origin = patch.corners[0];
+  grid.normal = patch.normal;
+  const Vec3 reference = std::abs(patch.normal.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+  grid.tangent = glm::normalize(glm::cross(reference, patch.normal));
+  grid.bitangent = glm::cross(patch.normal, grid.tangent);
+  const auto project = [&](const Vec3& p) {
+    return Vec2(glm::dot(p - grid.origin, grid.tangent), glm::dot(p - grid.origin, grid.bitangent));
+  };
+
+  // Each triangle's bounds in the plane, lower and upper corner.
+  std::vector<std::pair<Vec2, Vec2>> bounds;
+  bounds.reserve(end - begin);
+  Vec2 low(std::numeric_limits<double>::infinity()), high(-std::numeric_limits<double>::infinity());
+  double coordinate_scale = 0, off_plane = 0, tilt = 0, thinness = 0;
+  for (std::size_t t = begin; t < end; ++t) {
+    const std::array<int, 3>& tri = mesh.triangles[t];
+    const Vec3& a = mesh.positions[tri[0]];
+    const Vec3& b = mesh.positions[tri[1]];
+    const Vec3& c = mesh.positions[tri[2]];
+    const Vec2 pa = project(a), pb = project(b), pc = project(c);
+    bounds.emplace_back(glm::min(pa, glm::min(pb, pc)), glm::max(pa, glm::max(pb, pc)));
+    low = glm::min(low, bounds.back().first);
+    high = glm::max(high, bounds.back().second);
+    for (const Vec3* p : {&a, &b, &c}) {
+      coordinate_scale = std::max(coordinate_scale, glm::length(*p));
+      off_plane = std::max(off_plane, std::abs(glm::dot(*p - grid.origin, grid.normal)));
+    }
+    const Vec3 twice_area = glm::cross(b - a, c - a);
+    const double twice_area_length = glm::length(twice_area);
+    const double cosine = glm::dot(twice_area, grid.normal) / twice_area_length;
+    if (!(cosine >= 0.5)) return std::nullopt;
+    tilt = std::max(tilt, glm::length(glm::cross(twice_area, grid.normal)) / twice_area_length / cosine);
+    const double longest_squared = std::max({glm::dot(b - a, b - a), glm::dot(c - b, c - b), glm::dot(a - c, a - c)});
+    thinness = std::max(thinness, longest_squared / twice_area_length);
+  }
+  const Vec2 extent = high - low;
+  const double reach = std::max(extent.x, extent.y) + coordinate_scale;
+  // Far beyond the rounding of the tests, which grows with the coordinates and with thin triangles.
+  grid.padding = reach * std::max(1e-9, 1e-13 * thinness);
+  grid.max_height = tilt > 0 ? std::min(reach, 0.25 * grid.padding / tilt - off_plane) : reach;
+  if (!(grid.max_height >= 0)) return std::nullopt;
+
+  grid.side = std::clamp(static_cast<int>(std::sqrt(static_cast<double>(end - begin))), 1, kMaxGridSide);
+  grid.low = low;
+  grid.cell = glm::max(extent / double(grid.side), Vec2(std::numeric_limits<double>::min()));
+  const auto cell_of = [&](const Vec2& p) {
+    const Vec2 position = glm::clamp((p - grid.low) / grid.cell, Vec2(0.0), Vec2(grid.side - 1.0));
+    return glm::ivec2(static_cast<int>(position.x), static_cast<int>(position.y));
+  };
+  // The padded bounds' cells of every triangle: the first and last cell of each, in order.
+  std::vector<std::pair<glm::ivec2, glm::ivec2>> ranges;
+  ranges.reserve(bounds.size());
+  for (const auto& [lower, upper] : bounds) {
+    ranges.emplace_back(cell_of(lower - grid.padding), cell_of(upper + grid.padding));
+  }
+  const std::size_t cells = static_cast<std::size_t>(grid.side) * grid.side;
+  grid.cell_begin.assign(cells + 1, 0);
+  for (const auto& [first, last] : ranges) {
+    for (int y = first.y; y <= last.y; ++y) {
+      for (int x = first.x; x <= last.x; ++x) ++grid.cell_begin[static_cast<std::size_t>(y) * grid.side + x + 1];
+    }
+  }
+  std::partial_sum(grid.cell_begin.begin(), grid.cell_begin.end(), grid.cell_begin.begin());
+  grid.cell_triangles.resize(grid.cell_begin.back());
+  std::vector<std::size_t> cursor(grid.cell_begin.begin(), grid.cell_begin.end() - 1);
+  for (std::size_t t = begin; t < end; ++t) {
+    const auto& [first, last] = ranges[t - begin];
+    for (int y = first.y; y <= last.y; ++y) {
+      for (int x = first.x; x <= last.x; ++x) {
+        grid.cell_triangles[cursor[static_cast<std::size_t>(y) * grid.side + x]++] = static_cast<int>(t);
+      }
+    }
+  }
+  return grid;
+}
+
+// The search of the point's cell, when it is sure to end where a search of every triangle would:
+// the point projects into a triangle of the cell, or lies nearer to one than the cell's padded
+// border, beyond which every other triangle lies. Points on the grid's edge belong to its outer
+// cells up to a quarter of the padding outside; nothing for points farther off the grid or the plane.
+std::optional<NearestTriangle> search_cell(const ConformingMesh& mesh, const PatchTriangleGrid& grid,
+                                           const Vec3& point, std::size_t first) {
+  const Vec3 offset = point - grid.origin;
+  if (!(std::abs(glm::dot(offset, grid.normal)) <= grid.max_height)) return std::nullopt;
+  const Vec2 q(glm::dot(offset, grid.tangent), glm::dot(offset, grid.bitangent));
+  const Vec2 position = (q - grid.low) / grid.cell;
+  const Vec2 slack = 0.25 * grid.padding / grid.cell;
+  if (!(position.x >= -slack.x && position.y >= -slack.y && position.x <= grid.side + slack.x &&
+        position.y <= grid.side + slack.y)) {
+    return std::nullopt;
+  }
+  const glm::ivec2 cell(std::clamp(static_cast<int>(std::floor(position.x)), 0, grid.side - 1),
+                        std::clamp(static_cast<int>(std::floor(position.y)), 0, grid.side - 1));
+  const Vec2 cell_low = grid.low + Vec2(cell) * grid.cell;
+  const Vec2 below = q - cell_low, above = cell_low + grid.cell - q;
+  // Outside its cell by at most the slack, the point is still more than half the padding from
+  // every triangle binned elsewhere.
+  const double border = std::max(std::min({below.x, below.y, above.x, above.y}), 0.0) + 0.5 * grid.padding;
+  NearestTriangle nearest(first);
+  const std::size_t index = static_cast<std::size_t>(cell.y) * grid.side + cell.x;
+  for (std::size_t k = grid.cell_begin[index]; k < grid.cell_begin[index + 1]; ++k) {
+    if (nearest.visit(mesh, point, static_cast<std::size_t>(grid.cell_triangles[k]))) return nearest;
+  }
+  if (nearest.distance_squared() < border * border) return nearest;
+  return std::nullopt;
+}
+
 // Distance from a point of a patch's plane to the patch (0 inside it).
 double distance_in_plane_to_patch(const Vec3& q, const Patch& patch) {
   bool inside = true;
@@ -390,7 +541,27 @@ ConformingMesh build_conforming_mesh(const Scene& scene, const std::vector<Leaf>
   for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
     mesh.radiosity[v] = weight[v] > 0 ? glm::max(weighted_radiosity[v] / weight[v], Rgb(0.0)) : Rgb(0.0);
   }
+  index_patch_triangles(scene, mesh);
   return mesh;
+}
+
+void index_patch_triangles(const Scene& scene, ConformingMesh& mesh) {
+  if (mesh.patch_triangle_begin.size() != scene.patches.size() + 1 ||
+      mesh.patch_triangle_begin.back() != mesh.triangles.size() ||
+      !std::is_sorted(mesh.patch_triangle_begin.begin(), mesh.patch_triangle_begin.end())) {
+    throw Error(fmt::format("conforming mesh: triangle ranges ({} entries) do not cover {} triangles of {} patches",
+                            mesh.patch_triangle_begin.size(), mesh.triangles.size(), scene.patches.size()));
+  }
+  mesh.patch_grid.assign(scene.patches.size(), -1);
+  mesh.grids.clear();
+  for (std::size_t p = 0; p < scene.patches.size(); ++p) {
+    const std::size_t begin = mesh.patch_triangle_begin[p], end = mesh.patch_triangle_begin[p + 1];
+    if (end - begin < kTrianglesWorthAGrid) continue;
+    std::optional<PatchTriangleGrid> grid = grid_of_patch(mesh, scene.patches[p], begin, end);
+    if (!grid) continue;
+    mesh.patch_grid[p] = static_cast<int>(mesh.grids.size());
+    mesh.grids.push_back(std::move(*grid));
+  }
 }
 
 Rgb radiosity_at(const ConformingMesh& mesh, int patch, const Vec3& point) {
@@ -399,21 +570,20 @@ Rgb radiosity_at(const ConformingMesh& mesh, int patch, const Vec3& point) {
   }
   const std::size_t begin = mesh.patch_triangle_begin[patch], end = mesh.patch_triangle_begin[patch + 1];
   if (begin == end) throw Error(fmt::format("radiosity_at: patch {} has no triangles", patch));
-  TrianglePoint best{Vec3(0.0), std::numeric_limits<double>::infinity(), false};
-  std::size_t best_triangle = begin;
-  for (std::size_t t = begin; t < end; ++t) {
-    const std::array<int, 3>& tri = mesh.triangles[t];
-    const TrianglePoint candidate = closest_point_on_triangle(point, mesh.positions[tri[0]],
-                                                              mesh.positions[tri[1]], mesh.positions[tri[2]]);
-    if (candidate.inside || candidate.distance_squared < best.distance_squared) {
-      best = candidate;
-      best_triangle = t;
-      if (candidate.inside) break;
+  const int grid = static_cast<std::size_t>(patch) < mesh.patch_grid.size() ? mesh.patch_grid[patch] : -1;
+  if (grid >= static_cast<int>(mesh.grids.size())) {
+    throw Error(fmt::format("radiosity_at: patch {} names grid {} of {}", patch, grid, mesh.grids.size()));
+  }
+  if (grid >= 0) {
+    if (const std::optional<NearestTriangle> found = search_cell(mesh, mesh.grids[grid], point, begin)) {
+      return found->radiosity(mesh);
     }
   }
-  const std::array<int, 3>& tri = mesh.triangles[best_triangle];
-  return best.weights.x * mesh.radiosity[tri[0]] + best.weights.y * mesh.radiosity[tri[1]] +
-         best.weights.z * mesh.radiosity[tri[2]];
+  NearestTriangle nearest(begin);
+  for (std::size_t t = begin; t < end; ++t) {
+    if (nearest.visit(mesh, point, t)) break;
+  }
+  return nearest.radiosity(mesh);
 }
 
 std::optional<int> locate_patch(const Scene& scene, const Vec3& point, const Vec3& normal,
