@@ -39,7 +39,7 @@ target_include_directories(penumbra_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(penumbra_solver PUBLIC glm::glm fmt::fmt PRIVATE embree TBB::tbb tinyobjloader::tinyobjloader)
 
 # exporters/: read a Solution, write files renderers import.
-file(GLOB PENUMBRA_EXPORTER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/exporters/*.cpp)
+file(GLOB_RECURSE PENUMBRA_EXPORTER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/exporters/*.cpp)
 add_library(penumbra_exporters ${PENUMBRA_EXPORTER_SOURCES})
 target_link_libraries(penumbra_exporters PUBLIC penumbra_solver nlohmann_json::nlohmann_json
                       PRIVATE OpenEXR::OpenEXR)

@@ -4,6 +4,9 @@
 // UV convention (OBJ, Blender, POV-Ray): UV (0,0) is the bottom-left corner of the image and v points
 // up, so texel row 0 of the EXR (its top row) holds v near 1. Texel (column i, row r) covers
 // u in [i/W, (i+1)/W] and v in [1-(r+1)/H, 1-r/H]; its centre is at ((i+0.5)/W, 1-(r+0.5)/H).
+//
+// The stages live in exporters/lightmap/: the atlas (UV validation, charts, packing), the rasteriser
+// (texels, box filter, dilation) and the writers (EXR, lightmapped OBJ/MTL).
 #pragma once
 
 #include <array>

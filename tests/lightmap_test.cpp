@@ -6,11 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <OpenImageIO/imageio.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <optional>
 #include <regex>
@@ -85,6 +87,7 @@ Solution solution_with_field(const Scene& scene, Rgb (*field)(const Vec3&), int 
   }
   solution.patch_leaf_begin.push_back(solution.leaves.size());
   mesh.patch_triangle_begin.push_back(mesh.triangles.size());
+  index_patch_triangles(scene, mesh);
   return solution;
 }
 
@@ -285,7 +288,7 @@ Scene subdivided_box(const std::string& object_name, const Vec3& size) {
   return scene;
 }
 
-// Coarse patches and finely cut ones (whose triangles the writer looks up through a grid of its own).
+// Coarse patches and finely cut ones (whose triangles radiosity_at looks up through a grid).
 class TexelCentres : public ::testing::TestWithParam<int> {};
 
 TEST_P(TexelCentres, MatchTheReconstructionOnAGeneratedAtlas) {
@@ -446,6 +449,29 @@ TEST(LightmapTest, NoTexelIsBlackWhenTheFieldIsPositive) {
     ASSERT_TRUE(std::isfinite(value));
     ASSERT_GT(value, 0.0f);
   }
+}
+
+std::string file_bytes(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(LightmapTest, TexelsAreTheSameBitsForAnyThreadCount) {
+  const Scene scene = subdivided_box("box", Vec3(1, 2, 0.5));
+  LightmapOptions options;
+  options.resolution = 128;
+  const LightmapAtlas atlas = build_lightmap_atlas(scene, options, nullptr);
+  const Solution solution = solution_with_field(scene, linear_field, 24);
+  std::vector<std::string> runs;
+  for (std::size_t threads : {1, 2, 5}) {
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    const fs::path dir = fresh_directory("threads" + std::to_string(threads));
+    write_lightmaps(solution, atlas, dir);
+    runs.push_back(file_bytes(dir / atlas.objects.at(0).file));
+  }
+  ASSERT_FALSE(runs[0].empty());
+  EXPECT_TRUE(runs[1] == runs[0]) << "2 threads differ from 1";
+  EXPECT_TRUE(runs[2] == runs[0]) << "5 threads differ from 1";
 }
 
 TEST(LightmapTest, ChartsGetTexelsInProportionToTheirArea) {

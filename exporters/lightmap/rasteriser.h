@@ -1,0 +1,27 @@
+// Rasterising one object's lightmap: texels box-filtered from the solution's reconstruction, then
+// the empty texels dilated so that bilinear lookups never pull in black.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "exporters/lightmap.h"
+
+namespace penumbra::lightmaps {
+
+struct LightmapImage {
+  int width = 0, height = 0;
+  std::vector<Rgb> texels;        // row y = 0 at the bottom (v = 0)
+  std::vector<std::uint8_t> covered;
+};
+
+// Every texel that one of the object's faces touches is the mean of the solution's radiosity_at
+// over a regular grid of samples across the texel, each read on the face under it (or the nearest
+// face touching the texel); other texels stay black and uncovered.
+LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas, const ObjectLightmap& lightmap);
+
+// Fills the gutter ring by ring from the average of filled neighbours (rings past the gutter width
+// close the gap between two charts from both sides), then every texel still empty with `mean`.
+void dilate(LightmapImage& image, int rings, const Rgb& mean);
+
+}  // namespace penumbra::lightmaps
