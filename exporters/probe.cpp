@@ -55,7 +55,7 @@ std::vector<Rgb> probe_radiosity(const Solution& solution, const std::vector<Pro
     const auto patch = locate_patch(*solution.scene, p.position, p.normal, max_distance);
     if (!patch)
       throw InputError(file_for_messages, p.line, "the point lies on no surface facing its normal");
-    out.push_back(radiosity_at(solution.mesh, *patch, p.position));
+    out.push_back(solution.radiosity_at(*patch, p.position));
   }
   return out;
 }
