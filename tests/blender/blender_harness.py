@@ -8,6 +8,7 @@ scene states, and runs unittest cases so that any failure exits Blender with sta
 import argparse
 import math
 import os
+import shutil
 import sys
 import tempfile
 import unittest
@@ -27,7 +28,7 @@ def arguments():
     parser.add_argument("--addon", required=True, help="the add-on zip made by scripts/build_addon.sh")
     parser.add_argument("--penumbra", required=True, help="the penumbra executable")
     parser.add_argument("--povray", default="povray", help="the POV-Ray executable")
-    return parser.parse_args(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else [])
+    return parser.parse_known_args(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else [])[0]
 
 
 ARGUMENTS = arguments()
@@ -59,6 +60,8 @@ def empty_scene():
             collection.remove(block)
     scene = bpy.context.scene
     scene.world = None
+    for setting in scene.penumbra.bl_rna.properties.keys():
+        scene.penumbra.property_unset(setting)
     return scene
 
 
@@ -141,6 +144,21 @@ def cornell_scene():
     return scene
 
 
+def small_scene():
+    """A floor with a block on it under a square area light: quick to bake."""
+    scene = empty_scene()
+    grid_quad("Floor", (-1, -1, 0), (2, 0, 0), (0, 2, 0), 4, WHITE)
+    block("Block", (0.3, 0.2), (0.4, 0.4, 0.5), 10, RED)
+    light = bpy.data.lights.new("Light", "AREA")
+    light.shape, light.size, light.energy = "SQUARE", 0.5, 20.0
+    light_object = bpy.data.objects.new("Light", light)
+    light_object.location = (0.0, 0.0, 1.5)
+    scene.collection.objects.link(light_object)
+    settings = scene.penumbra
+    settings.oracle, settings.eps, settings.resolution = "ceb", 0.05, 32
+    return scene
+
+
 def scene_state():
     """What a bake could change, as plain values: two equal states are the same scene to the user."""
     state = {}
@@ -170,14 +188,20 @@ def image_pixels(image):
     return pixels.reshape(image.size[1], image.size[0], 4)
 
 
+SCRATCH_DIRECTORIES = []
+
+
+def scratch_directory():
+    """A new folder, removed when the tests end."""
+    SCRATCH_DIRECTORIES.append(tempfile.mkdtemp(prefix="penumbra_blender_test_"))
+    return SCRATCH_DIRECTORIES[-1]
+
+
 def run(*cases):
     """Runs the test cases; exits Blender with status 1 unless every test passed."""
     install_addon()
     suite = unittest.TestSuite(unittest.defaultTestLoader.loadTestsFromTestCase(case) for case in cases)
     outcome = unittest.TextTestRunner(stream=sys.stdout, verbosity=2).run(suite)
-    sys.stdout.flush()
-    os._exit(0 if outcome.wasSuccessful() and outcome.testsRun > 0 else 1)
-
-
-def scratch_directory():
-    return tempfile.mkdtemp(prefix="penumbra_blender_test_")
+    for directory in SCRATCH_DIRECTORIES:
+        shutil.rmtree(directory, ignore_errors=True)
+    sys.exit(0 if outcome.wasSuccessful() and outcome.testsRun > 0 else 1)
