@@ -42,7 +42,7 @@ target_link_libraries(penumbra_solver PUBLIC glm::glm fmt::fmt PRIVATE embree TB
 file(GLOB_RECURSE PENUMBRA_EXPORTER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/exporters/*.cpp)
 add_library(penumbra_exporters ${PENUMBRA_EXPORTER_SOURCES})
 target_link_libraries(penumbra_exporters PUBLIC penumbra_solver nlohmann_json::nlohmann_json
-                      PRIVATE OpenEXR::OpenEXR)
+                      PRIVATE OpenEXR::OpenEXR TBB::tbb)
 
 # study/: accuracy against time: reference solutions, error on a grid, the Cycles peer.
 file(GLOB PENUMBRA_STUDY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/study/*.cpp)

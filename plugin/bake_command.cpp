@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
 
 #include "exporters/mesh.h"
 #include "exporters/probe.h"
@@ -72,6 +73,10 @@ int run_bake(const BakeOptions& o) {
   if (!o.camera.empty()) camera = read_camera(o.camera);
   std::vector<ProbePoint> probes;
   if (!o.probe.empty()) probes = read_probe_points(o.probe);
+
+  // --threads bounds every stage, the exporters' gathering and rasterising included, not only the solve.
+  std::optional<tbb::global_control> thread_limit;
+  if (settings.threads > 0) thread_limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(settings.threads));
 
   Scene scene = load_obj(o.scene);
   const double load_seconds = std::chrono::duration<double>(Clock::now() - start).count();
