@@ -41,8 +41,8 @@ set_tests_properties(installed_study_test PROPERTIES TIMEOUT 900 ENVIRONMENT
 # --- Blender add-on (blender_addon/, tests/blender/) ---------------------------------------------
 # addon_core_test (the bpy-free core) is registered by the *_test.py glob above. The zip is built
 # once (a fixture); every tests/blender/NAME_blender.py then runs in Blender with the add-on
-# installed from that zip into a scratch user folder of its own. A missing Blender or POV-Ray
-# fails the tests. All of them: ctest -L blender.
+# installed from that zip into a scratch user folder of its own. A missing Blender, POV-Ray or
+# xvfb-run fails the tests. All of them: ctest -L blender.
 find_program(PENUMBRA_BLENDER blender)
 find_program(PENUMBRA_POVRAY povray)
 if(NOT PENUMBRA_BLENDER)
@@ -63,5 +63,15 @@ foreach(test_script ${PENUMBRA_BLENDER_TESTS})
   set_tests_properties(${test_name} PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED blender_addon LABELS blender
     ENVIRONMENT "BLENDER_USER_SCRIPTS=${user_folder}/scripts;BLENDER_USER_CONFIG=${user_folder}/config")
 endforeach()
+# The modal bake needs a window: Blender runs on a virtual display (Debian's xvfb).
+find_program(PENUMBRA_XVFB_RUN xvfb-run)
+if(NOT PENUMBRA_XVFB_RUN)
+  set(PENUMBRA_XVFB_RUN xvfb-run)
+endif()
+add_test(NAME modal_bake_window COMMAND ${PENUMBRA_XVFB_RUN} -a ${PENUMBRA_BLENDER} --factory-startup -noaudio
+         --enable-event-simulate --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/modal_bake_window.py
+         -- --addon ${PENUMBRA_ADDON_ZIP} --penumbra $<TARGET_FILE:penumbra>)
+set_tests_properties(modal_bake_window PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED blender_addon LABELS blender
+  ENVIRONMENT "BLENDER_USER_SCRIPTS=${PROJECT_BINARY_DIR}/blender/modal_bake_window/scripts;BLENDER_USER_CONFIG=${PROJECT_BINARY_DIR}/blender/modal_bake_window/config")
 set_tests_properties(addon_core_test PROPERTIES LABELS blender)
 # --- end of the Blender add-on -------------------------------------------------------------------
