@@ -94,7 +94,8 @@ class BakeSession:
         obj_path = os.path.join(self.job_directory, SCENE_FILE)
         self.written = scene_export.write_scene(extraction.scene, obj_path)
         options = penumbra_process.BakeOptions(
-            oracle=settings.oracle, eps=settings.eps, T=settings.T, samples=settings.samples, vertex_colors=self.vertex_colors,
+            oracle=settings.oracle, eps=settings.eps, T=settings.T, samples=settings.samples,
+            vertex_colors=self.vertex_colors,
             lightmaps=self.lightmaps, lightmap_resolution=self.resolution, threads=settings.threads,
             tol=extraction.scene.solve_tolerance())
         os.makedirs(os.path.dirname(self.output_directory), exist_ok=True)
@@ -150,17 +151,19 @@ class BakeSession:
             self._abandon()
             raise penumbra_process.PenumbraError(self.explain(self.process.failure(exit_code)))
         try:
-            self.means = results.object_means(results.read_json(os.path.join(self.output_directory, "stats.json")))
-            self.adaptive_meshes = results.read_gltf_meshes(
-                os.path.join(self.output_directory, "mesh.gltf"),
-                penumbra_process.DISPLAY_EXPOSURE) if self.vertex_colors else {}
-            self.lightmaps_by_name = results.read_lightmaps(os.path.join(
-                self.output_directory, SCENE_FILE.replace(".obj", "_lightmapped.obj"))) if self.lightmaps else {}
+            output = self.output_directory
+            self.means = results.object_means(results.read_json(os.path.join(output, "stats.json")))
+            gltf = os.path.join(output, "mesh.gltf")
+            exposure = penumbra_process.DISPLAY_EXPOSURE
+            self.adaptive_meshes = results.read_gltf_meshes(gltf, exposure) if self.vertex_colors else {}
+            lightmapped = os.path.join(output, SCENE_FILE.replace(".obj", "_lightmapped.obj"))
+            self.lightmaps_by_name = results.read_lightmaps(lightmapped) if self.lightmaps else {}
             warnings = self.messages + [self.explain(w) for w in self.progress.warnings]
             warnings += results_import.import_results(context, self)
         except BaseException:
             self._abandon()
             raise
-        context.scene.penumbra.bake_directory = self.output_directory
+        context.scene.penumbra.bake_directory = (bpy.path.relpath(self.output_directory) if bpy.data.filepath
+                                                 else self.output_directory)
         shutil.rmtree(self.job_directory, ignore_errors=True)
         return warnings

@@ -19,15 +19,19 @@ class UvChanges:
 
     def restore(self):
         for mesh_name, map_name, uvs in self.replaced:
-            layer = bpy.data.meshes[mesh_name].uv_layers.get(map_name) if mesh_name in bpy.data.meshes else None
+            layer = self.layer(mesh_name, map_name)
             if layer is not None:
                 layer.data.foreach_set("uv", uvs)
         for mesh_name, map_name in self.created:
-            mesh = bpy.data.meshes.get(mesh_name)
-            layer = mesh.uv_layers.get(map_name) if mesh is not None else None
+            layer = self.layer(mesh_name, map_name)
             if layer is not None:
-                mesh.uv_layers.remove(layer)
+                bpy.data.meshes[mesh_name].uv_layers.remove(layer)
         self.created, self.replaced = [], []
+
+    @staticmethod
+    def layer(mesh_name, map_name):
+        mesh = bpy.data.meshes.get(mesh_name)
+        return mesh.uv_layers.get(map_name) if mesh is not None else None
 
 
 def existing_map(obj, wanted):

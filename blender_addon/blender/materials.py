@@ -40,7 +40,8 @@ def added(a, b):
 
 def is_backfacing(socket):
     link = socket.links[0] if socket.is_linked else None
-    return link is not None and link.from_node.type == "NEW_GEOMETRY" and link.from_socket.name == "Backfacing"
+    return (link is not None and link.from_node.type == "NEW_GEOMETRY"
+            and link.from_socket.name == "Backfacing")
 
 
 class ShaderReading:

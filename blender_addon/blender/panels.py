@@ -78,7 +78,8 @@ class OBJECT_PT_penumbra(bpy.types.Panel):
             r, g, b = result.mean_radiosity
             layout.label(text=f"Mean radiosity {r:.4g}, {g:.4g}, {b:.4g}")
             if result.image is not None:
-                layout.label(text=f"Lightmap {result.image.name} over UV map {result.uv_map}", icon="IMAGE_DATA")
+                layout.label(text=f"Lightmap {result.image.name} over UV map {result.uv_map}",
+                             icon="IMAGE_DATA")
             if result.has_attribute:
                 layout.label(text="Color attribute Penumbra", icon="GROUP_VCOL")
             if result.adaptive_object is not None:

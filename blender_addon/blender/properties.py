@@ -36,7 +36,8 @@ class PenumbraSceneSettings(bpy.types.PropertyGroup):
     vertex_color_destination: EnumProperty(
         name="Vertex Colors On", default="ORIGINAL",
         items=[("ORIGINAL", "Original Mesh", "Sampled onto each baked mesh's face corners"),
-               ("ADAPTIVE", "New Object", "A new object '<object>_penumbra' holding Penumbra's adaptive mesh")])
+               ("ADAPTIVE", "New Object",
+                "A new object '<object>_penumbra' holding Penumbra's adaptive mesh")])
     size_mode: EnumProperty(name="Lightmap Size", items=SIZE_MODES, default="RESOLUTION")
     resolution: IntProperty(name="Resolution", description="Texels on each side of a lightmap",
                             default=256, min=16, max=16384)
@@ -47,7 +48,8 @@ class PenumbraSceneSettings(bpy.types.PropertyGroup):
         items=[("EXISTING", "Existing Map", "Bake over a UV map the meshes have"),
                ("LIGHTMAP_PACK", "Lightmap Pack", "Generate a 'Lightmap' map with Lightmap Pack"),
                ("SMART_PROJECT", "Smart UV Project", "Generate a 'Lightmap' map with Smart UV Project")])
-    uv_map: StringProperty(name="UV Map", description="The map to bake over; empty: each mesh's active render map")
+    uv_map: StringProperty(name="UV Map",
+                           description="The map to bake over; empty: each mesh's active render map")
     scope: EnumProperty(
         name="Scope", default="VISIBLE",
         description="Objects that receive results; every visible object takes part in the lighting",
@@ -55,9 +57,11 @@ class PenumbraSceneSettings(bpy.types.PropertyGroup):
                ("VISIBLE", "All Visible", "Every visible mesh")])
     image_storage: EnumProperty(
         name="Images", default="SAVE",
-        items=[("SAVE", "Save Beside .blend", "EXR files in a folder beside the .blend (packed while it is unsaved)"),
+        items=[("SAVE", "Save Beside .blend",
+                "EXR files in a folder beside the .blend (packed while it is unsaved)"),
                ("PACK", "Pack", "Packed into the .blend")])
-    threads: IntProperty(name="Threads", description="Worker threads (0: all cores)", default=0, min=0, max=1024)
+    threads: IntProperty(name="Threads", description="Worker threads (0: all cores)",
+                         default=0, min=0, max=1024)
     bake_directory: StringProperty(name="Last Bake", subtype="DIR_PATH",
                                    description="Penumbra's output of the last bake, for Export to POV-Ray")
     pov_directory: StringProperty(name="POV-Ray Folder", subtype="DIR_PATH", default="//povray/")

@@ -293,8 +293,9 @@ def import_object(context, obj, bake, depsgraph):
             warnings.append(f"object '{obj.name}': its UV map '{bake.uv_maps[obj.name]}' overlaps itself or "
                             f"leaves [0, 1], so it has no lightmap: fix the map or generate one")
         else:
+            destination = bake.job_directory if bake.pack_images else bake.image_directory
             image = load_lightmap(obj, lightmap.file, bake.sides[obj.name], bake.resolution,
-                                  bake.image_directory, bake.pack_images)
+                                  destination, bake.pack_images)
             result.uv_map = bake.uv_maps[obj.name]
     if image is not None:
         show_material(obj, display_material(obj.name + SUFFIX, result.uv_map, image))

@@ -26,4 +26,5 @@ class Notices:
             names.append(name)
 
     def messages(self):
-        return [f"{notice}: {', '.join(repr(name) for name in names)}" for notice, names in self._names.items()]
+        return [f"{notice}: {', '.join(repr(name) for name in names)}"
+                for notice, names in self._names.items()]

@@ -25,7 +25,8 @@ def to_pov(point_obj):
 def camera_block(position, direction, up, vertical_fov_degrees, aspect):
     """POSITION, DIRECTION, UP in Blender's frame; DIRECTION's length 1/(2 tan(fov/2)) over an up of
     length 1 gives the vertical field of view, and look_at turns the three together."""
-    position, direction, up = (to_pov(to_obj_frame(np.asarray(v, dtype=float))) for v in (position, direction, up))
+    position, direction, up = (to_pov(to_obj_frame(np.asarray(v, dtype=float)))
+                               for v in (position, direction, up))
     focal = 0.5 / math.tan(0.5 * math.radians(vertical_fov_degrees))
     target = position + direction / np.linalg.norm(direction)
     return (f"camera {{\n  perspective\n  location {pov_vector(position)}\n  direction <0,0,{focal:.9g}>\n"

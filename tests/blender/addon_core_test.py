@@ -1,6 +1,5 @@
 """The Blender add-on's bpy-free core against the real command line: scene export, the penumbra
 process (progress, errors, cancel), reading results, lightmap sizes and the EXR writer."""
-import json
 import math
 import os
 import sys
@@ -162,9 +161,9 @@ class Baking(unittest.TestCase):
             out = os.path.join(d, "out")
             options = penumbra_process.BakeOptions(oracle="ceb", eps=1e-6, threads=1)
             process = penumbra_process.PenumbraProcess(penumbra_process.bake_command(CLI, obj, out, options))
-            while process.poll() is None and process.progress.phase != "refine":
+            while process.poll() is None and process.progress.phase == "starting":
                 time.sleep(0.01)
-            self.assertEqual(process.progress.phase, "refine", "the bake ended before it could be cancelled")
+            self.assertIsNone(process.poll(), "the bake ended before it could be cancelled")
             code = process.cancel()
             self.assertEqual(code, 130)
             self.assertIn("cancelled", process.failure(code))

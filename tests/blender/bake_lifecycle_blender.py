@@ -63,6 +63,20 @@ class Lifecycle(unittest.TestCase):
         bpy.ops.penumbra.clear()
         self.assertEqual(harness.scene_state(), self.before)
 
+    def test_lightmaps_are_saved_beside_the_blend_or_packed(self):
+        directory = harness.scratch_directory()
+        bpy.ops.wm.save_as_mainfile(filepath=os.path.join(directory, "room.blend"))
+        bake(target="LIGHTMAPS", image_storage="PACK")
+        floor = bpy.data.objects["Floor"].penumbra_result.image
+        self.assertIsNotNone(floor.packed_file)
+        self.assertFalse(os.path.exists(os.path.join(directory, "room_penumbra", "Floor_penumbra.exr")))
+        packed = harness.image_pixels(floor)
+        bake(image_storage="SAVE")
+        floor = bpy.data.objects["Floor"].penumbra_result.image
+        self.assertIsNone(floor.packed_file)
+        self.assertEqual(floor.filepath, "//room_penumbra/Floor_penumbra.exr")
+        np.testing.assert_array_equal(harness.image_pixels(floor), packed)
+
     def test_an_object_can_ask_for_its_own_lightmap_size(self):
         floor = bpy.data.objects["Floor"]
         floor.penumbra.override_size, floor.penumbra.resolution = True, 64
