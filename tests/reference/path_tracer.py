@@ -48,6 +48,8 @@ import numpy as np
 RAY_OFFSET = 1e-7
 # A point lies on a face when within this distance of its plane, relative to the diagonal.
 ON_SURFACE = 1e-6
+# Points traced and written together by the points and grid commands (a 64 x 64 grid's row).
+POINT_BLOCK = 64
 # Rays x triangles handled at once: the intersection arrays stay in cache.
 RAY_CHUNK_ELEMENTS = 1 << 17
 
@@ -476,11 +478,12 @@ def object_means(scene, faces):
     return objects
 
 
-def point_radiosity(tracer, points, normals, samples, seed, stream=0, batch=20000, progress=None):
+def point_radiosity(tracer, points, normals, samples, seed, stream=0, first_index=0, batch=20000, progress=None):
     """B and direct B at points, with standard errors, keyed by ESTIMATES; "face" is each point's face.
 
     samples: paths per point, one number or one per point. A point on no face (facing along its
-    normal) gets 0.
+    normal) gets 0. Random streams are keyed by first_index + the point's index, so that a list
+    traced in parts gives what it gives whole, where the parts start where batches start.
     """
     scene = tracer.scene
     normals = normals / np.linalg.norm(normals, axis=1)[:, None]
@@ -491,7 +494,7 @@ def point_radiosity(tracer, points, normals, samples, seed, stream=0, batch=2000
     groups = np.split(located, np.flatnonzero(np.diff(np.cumsum(samples[located]) // batch)) + 1)
     done = 0
     for group in (g for g in groups if len(g)):
-        rng = np.random.default_rng([seed, stream, int(group[0])])
+        rng = np.random.default_rng([seed, stream, first_index + int(group[0])])
         rows = np.repeat(group, samples[group])
         ke = scene.face_ke[face[rows]]
         total, direct = tracer.radiosity(points[rows], normals[rows], scene.face_kd[face[rows]], ke, rng)
@@ -549,20 +552,20 @@ def _listed(values):
     return [float(f"{v:.10g}") for v in values]
 
 
-def _traced(run, args, what):
-    """Runs run(samples, stream) at --samples, or, given --target-error, a pilot at --samples (stream 1)
-    that sets each item's paths for the reported run (stream 0)."""
+def _traced(run, args, progress):
+    """run(samples, stream, progress) at --samples, or, given --target-error, a pilot at --samples
+    (stream 1) that sets each item's paths for the reported run (stream 0)."""
     if args.target_error is None:
-        return run(args.samples, 0, _report(what))
-    pilot = run(args.samples, 1, _report(what + " (pilot)"))
-    return run(samples_for_target(pilot, args.samples, args.target_error, args.max_samples), 0, _report(what))
+        return run(args.samples, 0, progress)
+    pilot = run(args.samples, 1, None)
+    return run(samples_for_target(pilot, args.samples, args.target_error, args.max_samples), 0, progress)
 
 
-def _write_faces(scene, tracer, args, settings):
+def _faces_document(scene, tracer, args, settings):
     faces = _traced(lambda samples, stream, progress: face_means(tracer, samples, args.seed, stream=stream,
-                                                                 progress=progress), args, "faces")
+                                                                 progress=progress), args, _report("faces"))
     objects = object_means(scene, faces)
-    document = {
+    return {
         **settings,
         "quantity": "radiosity B = Ke + Kd H and its direct part Ke + Kd H_emitted: means over uniform "
                     "points of each face (OBJ f line) and area-weighted means per object; *_se: standard errors",
@@ -574,25 +577,37 @@ def _write_faces(scene, tracer, args, settings):
         "objects": {name: {"area": o["area"], **{key: _listed(o[key]) for key in ESTIMATES}}
                     for name, o in objects.items()},
     }
-    return document
 
 
 def _write_points(tracer, args, points, normals, labels, label_header, with_direct):
-    result = _traced(lambda samples, stream, progress: point_radiosity(
-        tracer, points, normals, samples, args.seed, stream=stream, progress=progress), args, "points")
+    """Traces POINT_BLOCK points at a time (pilot and all) and appends their rows, so that --resume
+    can keep the finished blocks of an interrupted run: the rows are the same either way."""
     header = label_header + ["r", "g", "b", "r_se", "g_se", "b_se"]
-    blocks = [result["B"], result["B_se"]]
     if with_direct:
         header += ["direct_r", "direct_g", "direct_b", "direct_r_se", "direct_g_se", "direct_b_se"]
-        blocks += [result["direct"], result["direct_se"]]
     header.append("samples")
+    kept = []
+    if args.resume and os.path.exists(args.output):
+        with open(args.output, newline="") as f:
+            rows = list(csv.reader(f))
+        if rows and rows[0] == header:
+            kept = [r for r in rows[1:] if len(r) == len(header)]
+            kept = kept[:len(kept) // POINT_BLOCK * POINT_BLOCK]
+    progress = _report("points")
     with open(args.output, "w", newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(header)
-        for row in range(len(points)):
-            writer.writerow(labels[row] + [f"{v:.7g}" for block in blocks for v in block[row]]
-                            + [int(result["samples"][row])])
-    return result
+        writer.writerows([header] + kept)
+        for start in range(len(kept), len(points), POINT_BLOCK):
+            block = slice(start, start + POINT_BLOCK)
+            result = _traced(lambda samples, stream, _: point_radiosity(
+                tracer, points[block], normals[block], samples, args.seed, stream=stream, first_index=start),
+                args, None)
+            blocks = [result["B"], result["B_se"]] + ([result["direct"], result["direct_se"]] if with_direct else [])
+            for row in range(len(result["face"])):
+                writer.writerow(labels[start + row] + [f"{v:.7g}" for b in blocks for v in b[row]]
+                                + [int(result["samples"][row])])
+            f.flush()
+            progress(min(start + POINT_BLOCK, len(points)), len(points))
 
 
 def main(argv=None):
@@ -617,15 +632,19 @@ def main(argv=None):
         command.add_argument("--seed", type=int, default=1)
         command.add_argument("--roulette-throughput", type=float, default=0.1)
         command.add_argument("-o", "--output", required=True)
+        if name != "faces":
+            command.add_argument("--resume", action="store_true",
+                                 help="keep the finished rows of an interrupted run's output and trace the rest")
     args = parser.parse_args(argv)
     scene = load_obj(args.scene)
     tracer = PathTracer(scene, args.roulette_throughput)
     started = time.time()
-    settings = {"command": shlex.join(["python3", os.path.relpath(sys.argv[0])] + sys.argv[1:]),
+    command = [word for word in sys.argv[1:] if word != "--resume"]
+    settings = {"command": shlex.join(["python3", os.path.relpath(sys.argv[0])] + command),
                 "scene": args.scene, "seed": args.seed, "samples": args.samples, "target_error": args.target_error,
                 "max_samples": args.max_samples, "roulette_throughput": args.roulette_throughput}
     if args.command == "faces":
-        document = _write_faces(scene, tracer, args, settings)
+        document = _faces_document(scene, tracer, args, settings)
         document["seconds"] = round(time.time() - started, 1)
         with open(args.output, "w") as f:
             f.write(_json(document))
@@ -644,12 +663,13 @@ def main(argv=None):
         _write_points(tracer, args, grid["points"], np.tile(grid["normal"], (len(grid["points"]), 1)), labels,
                       ["i", "j"], False)
         with open(os.path.splitext(args.output)[0] + ".json", "w") as f:
-            f.write(_json({**settings, "seconds": round(time.time() - started, 1), "receiver": grid["receiver"],
-                       "n": grid["n"], **{key: _listed(grid[key]) for key in ("origin", "u_axis", "v_axis", "normal")},
-                       "cell_centre": "origin + (i + 0.5)/n u_axis + (j + 0.5)/n v_axis, rows j-major; "
-                                      "cells whose centre lies on no face of the receiver are 0",
-                       "columns": "i, j: the cell; r, g, b: radiosity B at its centre; *_se: standard errors; "
-                                  "samples: paths traced"}))
+            f.write(_json({
+                **settings, "receiver": grid["receiver"], "n": grid["n"],
+                **{key: _listed(grid[key]) for key in ("origin", "u_axis", "v_axis", "normal")},
+                "cell_centre": "origin + (i + 0.5)/n u_axis + (j + 0.5)/n v_axis, rows j-major; "
+                               "cells whose centre lies on no face of the receiver are 0",
+                "columns": "i, j: the cell; r, g, b: radiosity B at its centre; *_se: standard errors; "
+                           "samples: paths traced"}))
 
 
 if __name__ == "__main__":

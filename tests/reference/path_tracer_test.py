@@ -247,6 +247,23 @@ class CommandLine(Agreement):
         self.assertEqual([(int(r["i"]), int(r["j"])) for r in rows[:5]], [(0, 0), (1, 0), (2, 0), (3, 0), (0, 1)])
         self.assertTrue(all(float(r["r"]) > 0 for r in rows[:4]), "the front row is lit")
 
+    def test_an_interrupted_grid_resumes_to_the_same_rows(self):
+        with tempfile.TemporaryDirectory() as folder:
+            whole, resumed = os.path.join(folder, "whole.csv"), os.path.join(folder, "resumed.csv")
+            arguments = [str(SOURCE / "examples/cornell/cornell.obj"), "--n", "12", "--samples", "20",
+                         "--target-error", "0.2", "--max-samples", "100"]
+            self.run_tracer("grid", *arguments, "-o", whole)
+            with open(whole) as f:
+                lines = f.readlines()
+            # As if stopped within the third block of 64 cells; a marked first row shows what was kept.
+            marked = "0,0,7,7,7,0,0,0,1\n"
+            cut = 1 + 2 * pt.POINT_BLOCK + 5
+            with open(resumed, "w") as f:
+                f.write("".join([lines[0], marked] + lines[2:cut]) + lines[cut][:7])
+            self.run_tracer("grid", *arguments, "-o", resumed, "--resume")
+            with open(resumed) as f:
+                self.assertEqual(f.readlines(), [lines[0], marked] + lines[2:])
+
 
 if __name__ == "__main__":
     unittest.main()
