@@ -96,8 +96,7 @@ class BakeSession:
         options = penumbra_process.BakeOptions(
             oracle=settings.oracle, eps=settings.eps, T=settings.T, samples=settings.samples,
             vertex_colors=self.vertex_colors,
-            lightmaps=self.lightmaps, lightmap_resolution=self.resolution, threads=settings.threads,
-            tol=extraction.scene.solve_tolerance())
+            lightmaps=self.lightmaps, lightmap_resolution=self.resolution, threads=settings.threads)
         os.makedirs(os.path.dirname(self.output_directory), exist_ok=True)
         self.process = penumbra_process.PenumbraProcess(
             penumbra_process.bake_command(executable, obj_path, self.output_directory, options))

@@ -58,15 +58,13 @@ class BakeOptions:
     lightmaps: bool = False
     lightmap_resolution: int = 512
     threads: int = 0
-    tol: float = 1e-4
 
 
 def bake_command(executable, obj_path, output_directory, options):
     command = [executable, "bake", obj_path, "-o", output_directory, "--progress", "json",
                "--oracle", options.oracle, "--eps", repr(options.eps), "--T", repr(options.T),
                "--samples", str(options.samples),
-               "--threads", str(options.threads), "--tol", repr(options.tol),
-               "--exposure", repr(DISPLAY_EXPOSURE), "--pov"]
+               "--threads", str(options.threads), "--exposure", repr(DISPLAY_EXPOSURE), "--pov"]
     if options.vertex_colors:
         command.append("--vertex-colors")
     if options.lightmaps:

@@ -23,12 +23,6 @@ AREA_LIGHT_SHAPES = ("SQUARE", "RECTANGLE", "DISK", "ELLIPSE")
 ROUND_LIGHT_SEGMENTS = 32
 
 
-# Penumbra stops solving when its error bound is below --tol times the largest radiosity, a light's.
-# Reflected light is fainter by about the lights' share of the emitted power per area, so the
-# tolerance given is SOLVE_PRECISION times that share: the reflected light converges as well.
-SOLVE_PRECISION = 1e-4
-
-
 def to_obj_frame(points):
     return np.asarray(points, dtype=float) @ BLENDER_TO_OBJ.T
 
@@ -73,19 +67,10 @@ class ExportScene:
         return len(self.materials) - 1
 
     def emits(self):
-        return self.emitted_power() > 0
-
-    def emitted_power(self):
-        """Sum over faces of area times their brightest channel of Ke."""
+        """True when some face with area has an emitting material."""
         brightest = np.array([max(material.emission) for material in self.materials])
-        return float(sum((face_areas(surface) * brightest[surface.face_materials]).sum()
-                         for surface in self.surfaces))
-
-    def solve_tolerance(self):
-        total_area = sum(float(face_areas(surface).sum()) for surface in self.surfaces)
-        largest = max(max(material.emission) for material in self.materials)
-        share = self.emitted_power() / (largest * total_area) if largest > 0 and total_area > 0 else 1.0
-        return min(SOLVE_PRECISION, max(1e-12, SOLVE_PRECISION * share))
+        return any((face_areas(surface) * brightest[surface.face_materials]).sum() > 0
+                   for surface in self.surfaces)
 
 
 def triangle_areas(points):

@@ -46,10 +46,19 @@ def bake(scene, directory, *extra, resolution=None, eps=0.01):
     out = os.path.join(directory, "out")
     options = penumbra_process.BakeOptions(oracle="ceb", eps=eps, vertex_colors=True,
                                            lightmaps=resolution is not None,
-                                           lightmap_resolution=resolution or 512, threads=2,
-                                           tol=scene.solve_tolerance())
+                                           lightmap_resolution=resolution or 512, threads=2)
     process = penumbra_process.PenumbraProcess(penumbra_process.bake_command(CLI, obj, out, options) + list(extra))
     return process, process.wait(), out, written
+
+
+def point_to_polygon(point, normal, corners):
+    """Lambert's contour integral: the form factor from a point to a polygon above its plane."""
+    total = 0.0
+    for a, b in zip(corners, np.roll(corners, -1, axis=0)):
+        cross = np.cross(a - point, b - point)
+        norm = np.linalg.norm(cross)
+        total += math.atan2(norm, (a - point) @ (b - point)) * (normal @ cross) / norm
+    return abs(total) / (2 * math.pi)
 
 
 def read_exr(path):
@@ -107,10 +116,11 @@ class Export(unittest.TestCase):
         self.assertEqual(scene_export.clamped_reflectance((0.2, 0.5, 0.7), "Fine", warnings), (0.2, 0.5, 0.7))
         self.assertEqual(len(warnings), 1)
 
-    def test_tolerance_scales_with_the_lights_share_of_the_area(self):
-        scene = floor_under_light(light_size=0.5)
-        # Ke x 0.25 over 1.25 of area, against Ke: share 0.2.
-        self.assertAlmostEqual(scene.solve_tolerance(), scene_export.SOLVE_PRECISION * 0.2, places=15)
+    def test_a_scene_emits_only_through_faces_with_area(self):
+        scene = floor_under_light()
+        self.assertTrue(scene.emits())
+        scene.surfaces[1].positions[:] = scene.surfaces[1].positions[0]  # the light shrunk to a point
+        self.assertFalse(scene.emits())
 
 
 class Baking(unittest.TestCase):
@@ -132,8 +142,10 @@ class Baking(unittest.TestCase):
             self.assertAlmostEqual(areas.sum(), 1.0, places=5)
             normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
             self.assertTrue((normals[:, 2] > 0).all(), "adaptive triangles face up, as the floor")
-            linear_mean = (areas[:, None] * adaptive.radiosity[adaptive.triangles].mean(axis=1)).sum(0) / areas.sum()
-            np.testing.assert_allclose(linear_mean, floor, rtol=0.01)
+            light = np.array([[-0.5, -0.5, 1], [0.5, -0.5, 1], [0.5, 0.5, 1], [-0.5, 0.5, 1]])
+            exact = [0.5 * point_to_polygon(p, np.array([0, 0, 1.0]), light) for p in adaptive.positions]
+            np.testing.assert_allclose(adaptive.radiosity, np.repeat(np.array(exact)[:, None], 3, axis=1),
+                                       rtol=0.01)
 
     def test_an_error_names_the_object_not_the_obj_line(self):
         scene = floor_under_light(floor_name="Broken one")

@@ -132,7 +132,7 @@ class CornellBake(unittest.TestCase):
         bpy.ops.wm.save_as_mainfile(filepath=os.path.join(cls.directory, "cornell.blend"))
         settings = scene.penumbra
         settings.target, settings.uv_source, settings.resolution = "BOTH", "LIGHTMAP_PACK", 64
-        # CEB: TEB's midpoint bias is large where blocks stand on the floor (docs/results.md).
+        # The settings farthest inside the tolerance (the defaults: 2.7%; docs/blender.md).
         settings.oracle, settings.eps, settings.samples = "ceb", 0.01, 32
         cls.outcome = bpy.ops.penumbra.bake()
 
