@@ -33,7 +33,7 @@ def bake_the_room():
     light = bpy.data.objects["Light"].data
     light.size, light.energy = 0.3, 9.0  # softer shadows than the test's; Ke = 25 as there
     settings = scene.penumbra
-    settings.target, settings.uv_source, settings.resolution = "BOTH", "LIGHTMAP_PACK", 256
+    settings.target, settings.uv_source, settings.resolution = "BOTH", "SMART_PROJECT", 256  # one island per wall
     settings.oracle, settings.eps, settings.samples = "ceb", 0.005, 32
     bpy.ops.penumbra.bake("EXEC_DEFAULT")
     return scene
