@@ -61,7 +61,6 @@ class BakeSession:
         self.found = notices.Notices()
         self.messages = []
         self.cancel_requested = False
-        self.started = time.monotonic()
         self.job_directory = tempfile.mkdtemp(prefix="penumbra_")
         self.uv_changes = lightmap_uvs.UvChanges()
         try:

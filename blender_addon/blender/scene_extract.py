@@ -71,8 +71,7 @@ def reversed_faces(sizes, corners):
 class SceneExtraction:
     """Builds the ExportScene; remembers which surface is which object and the UVs it was given."""
 
-    def __init__(self, context):
-        self.context = context
+    def __init__(self):
         self.scene = ExportScene()
         self.found = notices.Notices()
         self.surface_of = {}      # object name -> index into scene.surfaces
@@ -146,7 +145,7 @@ class SceneExtraction:
 def extract_scene(context, in_scope, uv_maps, uv_scales):
     """The ExportScene of every visible object; objects in UV_MAPS ({name: UV map}) are written with
     that map's UVs times UV_SCALES[name]. IN_SCOPE names the objects the user asked results for."""
-    extraction = SceneExtraction(context)
+    extraction = SceneExtraction()
     depsgraph = context.evaluated_depsgraph_get()
     for obj in context.view_layer.objects:
         if not takes_part(obj):

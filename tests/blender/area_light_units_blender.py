@@ -83,7 +83,7 @@ class AreaLightUnits(unittest.TestCase):
                 light_object.scale = (1.5, 0.7, 1.0)
                 scene.collection.objects.link(light_object)
                 bpy.context.view_layer.update()
-                extraction = extract.SceneExtraction(bpy.context)
+                extraction = extract.SceneExtraction()
                 extraction.add_light(light_object)
                 emitter = extraction.scene.surfaces[0]
                 exitance = np.array(extraction.scene.materials[0].emission)
