@@ -150,6 +150,8 @@ def extract_scene(context, in_scope, uv_maps, uv_scales):
     for obj in context.view_layer.objects:
         if not takes_part(obj):
             continue
+        if obj.instance_type != "NONE" and (obj.instance_type != "COLLECTION" or obj.instance_collection):
+            extraction.found.add(notices.INSTANCES, obj.name)
         if obj.type == "LIGHT":
             extraction.add_light(obj)
         elif obj.type in GEOMETRY_TYPES:

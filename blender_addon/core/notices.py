@@ -11,6 +11,7 @@ OTHER_SHADERS = "Shaders other than Principled, Diffuse and Emission are not sim
 NON_DIFFUSE = "Metallic and transmissive parts are not simulated: only the diffuse part reflects"
 TWO_SIDED_EMISSION = ("Emission leaves both sides of a face in Cycles but only the front in Penumbra; "
                       "mix it with Geometry > Backfacing to make Cycles match")
+INSTANCES = "Instances (of collections, vertices, faces) are not exported: make them real to bake them"
 NOT_MESHES = "Only meshes receive results: these take part in the lighting only"
 SHARED_MESHES = ("These meshes are shared by several objects: their vertex colors go on new objects "
                  "holding the adaptive mesh")

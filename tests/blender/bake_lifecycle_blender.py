@@ -77,6 +77,19 @@ class Lifecycle(unittest.TestCase):
         self.assertEqual(floor.filepath, "//room_penumbra/Floor_penumbra.exr")
         np.testing.assert_array_equal(harness.image_pixels(floor), packed)
 
+    def test_a_shared_mesh_gets_its_vertex_colours_on_new_objects(self):
+        twin = bpy.data.objects.new("Twin", bpy.data.objects["Block"].data)  # a linked duplicate
+        twin.location = (-0.5, -0.4, 0.0)
+        bpy.context.scene.collection.objects.link(twin)
+        self.before = harness.scene_state()
+        bake(target="VERTEX_COLORS")
+        self.assertNotIn("Penumbra", twin.data.color_attributes, "one attribute cannot hold two objects' light")
+        for name in ("Block", "Twin"):
+            self.assertIn(name + "_penumbra", bpy.data.objects)
+        self.assertIn("Penumbra", bpy.data.objects["Floor"].data.color_attributes)
+        bpy.ops.penumbra.clear()
+        self.assertEqual(harness.scene_state(), self.before)
+
     def test_an_object_can_ask_for_its_own_lightmap_size(self):
         floor = bpy.data.objects["Floor"]
         floor.penumbra.override_size, floor.penumbra.resolution = True, 64

@@ -111,10 +111,13 @@ class Export(unittest.TestCase):
                                      textured.node_tree.nodes["Principled BSDF"].inputs["Base Color"])
         with_material(cube("Crate"), textured)
         with_material(cube("Lamp", (0, 4, 0)), emission_material("Lamp", (1, 1, 1), 1.0, False))
+        shelf = bpy.data.objects.new("Shelf", None)
+        shelf.instance_type, shelf.instance_collection = "COLLECTION", bpy.data.collections.new("Books")
+        bpy.context.scene.collection.objects.link(shelf)
         warnings = extract().scene.warnings
         for words in (("Point lights", "'Bulb'", "'Bulb2'"), ("Spot lights", "'Spot'"), ("Sun lights", "'Sun'"),
                       ("World lighting", "'Sky'"), ("Image textures", "'Textured'"),
-                      ("both sides", "'Lamp'")):
+                      ("both sides", "'Lamp'"), ("Instances", "'Shelf'")):
             matching = [w for w in warnings if all(word in w for word in words)]
             self.assertEqual(len(matching), 1, (words, warnings))
         self.assertFalse(any("'Glow'" in w for w in warnings), "Glow emits from its front only")
