@@ -81,7 +81,7 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
 }  // namespace
 
 void validate_settings(const SolverSettings& s) {
-  make_oracle(s.oracle);
+  make_refinement_oracle(s.oracle);
   if (!(s.eps > 0) || !std::isfinite(s.eps)) throw OptionError(fmt::format("--eps {} must be a positive number", s.eps));
   if (!(s.T >= 0) || !std::isfinite(s.T)) throw OptionError(fmt::format("--T {} must be zero or positive", s.T));
   if (s.samples < 1 || s.samples > 1024) throw OptionError(fmt::format("--samples {} must be in 1..1024", s.samples));
@@ -111,7 +111,7 @@ Solution solve_scene(const Scene& scene, const SolverSettings& settings, Progres
   stats.patches = scene.patches.size();
   for (const std::string& w : scene.warnings) stats.warnings.push_back(w);
 
-  auto oracle = make_oracle(settings.oracle);
+  auto oracle = make_refinement_oracle(settings.oracle);
   const EffectPlan plan = plan_effects(scene, oracle->weighted());
   if (plan_out) *plan_out = plan;
   std::unique_ptr<VisibilityOracle> visibility;

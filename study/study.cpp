@@ -25,7 +25,7 @@ namespace {
 constexpr const char* kScripts[] = {"cycles_bake.py", "plot_study.py"};
 
 void validate_study_settings(const StudySettings& o) {
-  for (const std::string& name : o.oracles) make_oracle(name);
+  for (const std::string& name : o.oracles) make_refinement_oracle(name);
   for (double e : o.eps)
     if (!(e > 0)) throw OptionError(fmt::format("--eps {} must be positive", e));
   for (double t : o.T)
@@ -185,7 +185,7 @@ void Study::run(const fs::path& dir, StudyObserver& progress) const {
   std::vector<StudyRun> runs;
   for (const std::string& oracle : o.oracles)
     for (double eps : o.eps)
-      for (double T : make_oracle(oracle)->weighted() ? o.T : std::vector<double>{45})
+      for (double T : make_refinement_oracle(oracle)->weighted() ? o.T : std::vector<double>{45})
         runs.push_back(StudyRun::penumbra(oracle, eps, T));
   const std::size_t total = runs.size() + (o.cycles.empty() ? 0 : 1);
   for (std::size_t i = 0; i < runs.size(); ++i) {

@@ -33,13 +33,13 @@ StudyRun StudyRun::cycles(int samples) {
 
 std::string StudyRun::label() const {
   if (method == "cycles") return fmt::format("Cycles {} spp", samples);
-  const bool weighted = make_oracle(oracle)->weighted();
+  const bool weighted = make_refinement_oracle(oracle)->weighted();
   return weighted ? fmt::format("{} T={:g} Feps={:g}", oracle, T, eps) : fmt::format("{} Feps={:g}", oracle, eps);
 }
 
 std::string StudyRun::curve_name() const {
   if (method == "cycles") return "Cycles";
-  return make_oracle(oracle)->weighted() ? fmt::format("{} T={:g}", oracle, T) : oracle;
+  return make_refinement_oracle(oracle)->weighted() ? fmt::format("{} T={:g}", oracle, T) : oracle;
 }
 
 double seconds_to_reach(std::vector<const StudyRun*> curve, double target) {

@@ -44,7 +44,7 @@ bool closes_on_itself(const Scene& scene) {
 
 }  // namespace
 
-bool EffectPlan::carries_light(const Scene& scene, int receiver, int source) {
+bool EffectPlan::light_passes_on(const Scene& scene, int receiver, int source) {
   const Material& r = scene.material_of(scene.patches[receiver]);
   const Material& s = scene.material_of(scene.patches[source]);
   return max_channel(r.reflectance) > 0 && (s.is_emitter() || max_channel(s.reflectance) > 0);

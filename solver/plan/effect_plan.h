@@ -22,7 +22,7 @@ struct EffectPlan {
   std::vector<std::string> notes; // one line per decision, for stderr and stats.json
 
   // Light can pass from source patch s to receiver patch r and on: r reflects, and s emits or reflects.
-  static bool carries_light(const Scene& scene, int receiver, int source);
+  static bool light_passes_on(const Scene& scene, int receiver, int source);
 };
 
 EffectPlan plan_effects(const Scene& scene, bool oracle_is_weighted);

@@ -12,7 +12,7 @@ const std::vector<std::string>& oracle_names() {
   return names;
 }
 
-std::unique_ptr<RefinementOracle> make_oracle(const std::string& name) {
+std::unique_ptr<RefinementOracle> make_refinement_oracle(const std::string& name) {
   if (name == "ceb") return make_ceb_oracle();
   if (name == "teb") return make_teb_oracle();
   if (name == "cebw") return make_penumbra_weighted_oracle(make_ceb_oracle(), name);

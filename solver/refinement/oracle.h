@@ -49,7 +49,7 @@ std::unique_ptr<RefinementOracle> make_penumbra_weighted_oracle(std::unique_ptr<
 std::unique_ptr<RefinementOracle> make_light_weighted_oracle(std::unique_ptr<RefinementOracle> base, std::string name);
 
 // By name (oracle_names()); throws OptionError naming the valid choices otherwise.
-std::unique_ptr<RefinementOracle> make_oracle(const std::string& name);
+std::unique_ptr<RefinementOracle> make_refinement_oracle(const std::string& name);
 const std::vector<std::string>& oracle_names();
 
 }  // namespace penumbra

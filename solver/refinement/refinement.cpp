@@ -86,7 +86,7 @@ std::vector<std::pair<int, int>> initial_pairs(const Scene& scene) {
   const int n = static_cast<int>(scene.patches.size());
   for (int p = 0; p < n; ++p)
     for (int q = p + 1; q < n; ++q) {
-      if (!EffectPlan::carries_light(scene, p, q) && !EffectPlan::carries_light(scene, q, p)) continue;
+      if (!EffectPlan::light_passes_on(scene, p, q) && !EffectPlan::light_passes_on(scene, q, p)) continue;
       if (in_front(scene.patches[q], scene.patches[p], tolerance) &&
           in_front(scene.patches[p], scene.patches[q], tolerance))
         pairs.emplace_back(p, q);
@@ -276,8 +276,8 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching) {
   const auto ruv = stratified_unit_square(n, rng);
   const auto suv = stratified_unit_square(n, rng);
   Verdicts v;
-  v.forward_carries = EffectPlan::carries_light(scene_, r.patch, s.patch);
-  v.backward_carries = EffectPlan::carries_light(scene_, s.patch, r.patch);
+  v.forward_carries = EffectPlan::light_passes_on(scene_, r.patch, s.patch);
+  v.backward_carries = EffectPlan::light_passes_on(scene_, s.patch, r.patch);
   v.receiver_points.resize(n);
   v.source_points.resize(n);
   for (int i = 0; i < n; ++i) {

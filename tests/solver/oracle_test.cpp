@@ -40,7 +40,7 @@ TEST(Oracles, EstimateAndBoundOnHandComputedSamples) {
   };
   for (const Expected& e : cases) {
     SCOPED_TRACE(e.name);
-    const auto oracle = make_oracle(e.name);
+    const auto oracle = make_refinement_oracle(e.name);
     const OracleVerdict v = oracle->judge(hand_samples());
     EXPECT_DOUBLE_EQ(v.form_factor, e.form_factor);
     EXPECT_DOUBLE_EQ(v.bound, e.bound);
@@ -51,8 +51,8 @@ TEST(Oracles, EstimateAndBoundOnHandComputedSamples) {
 }
 
 TEST(Oracles, EveryNameIsMadeAndAnUnknownOneIsAnOptionError) {
-  for (const std::string& name : oracle_names()) EXPECT_EQ(make_oracle(name)->name(), name);
-  EXPECT_THROW(make_oracle("tebx"), OptionError);
+  for (const std::string& name : oracle_names()) EXPECT_EQ(make_refinement_oracle(name)->name(), name);
+  EXPECT_THROW(make_refinement_oracle("tebx"), OptionError);
 }
 
 }  // namespace

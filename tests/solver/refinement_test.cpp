@@ -30,7 +30,7 @@ struct Refinement {
 std::unique_ptr<Refinement> refine(const Scene& scene, const SolverSettings& settings) {
   auto r = std::make_unique<Refinement>();
   r->settings = settings;
-  r->oracle = make_oracle(settings.oracle);
+  r->oracle = make_refinement_oracle(settings.oracle);
   r->plan = plan_effects(scene, r->oracle->weighted());
   if (r->plan.trace_visibility) r->visibility = std::make_unique<VisibilityOracle>(scene);
   r->hierarchy = std::make_unique<Hierarchy>(scene);
