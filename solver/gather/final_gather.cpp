@@ -45,7 +45,12 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
     if (e->is_leaf())
       reflected_max = std::max(reflected_max, max_channel(solved_.radiosity[e->index] - scene_.material_of(scene_.patches[e->patch]).emission));
   const double threshold = settings.gather_eps * reflected_max;
+  const auto is_emitter = [&](const Element& e) { return scene_.material_of(scene_.patches[e.patch]).is_emitter(); };
+  // Where rays are traced, links from emitters are always gathered: their samples may have missed a
+  // shadow that rays from the point find. Rays go toward the link's own piece of the emitter, which
+  // the refinement made small where the emitter is seen through an opening.
   const auto gathers = [&](const Element& receiver, const Element& source, double variation) {
+    if (solved_.visibility && is_emitter(source)) return true;
     const double rho = max_channel(scene_.material_of(scene_.patches[receiver.patch]).reflectance);
     return rho * max_channel(solved_.radiosity[source.index]) * variation > threshold;
   };
@@ -54,20 +59,8 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   std::vector<std::size_t> count(element_count + 1, 0);
   std::vector<Rgb> remainder(element_count, Rgb(0.0));
   std::vector<char> forward_gathered(solved_.links.size()), backward_gathered(solved_.links.size());
-  const auto is_emitter = [&](const Element& e) { return scene_.material_of(scene_.patches[e.patch]).is_emitter(); };
-  for (int q = 0; q < hierarchy.patch_count(); ++q)
-    if (is_emitter(hierarchy.root(q))) emitters_.push_back(q);
   for (std::size_t i = 0; i < solved_.links.size(); ++i) {
     const Link& l = solved_.links[i];
-    // Direct light is evaluated per point from each emitter patch as a whole, not through links.
-    if (is_emitter(*l.source)) {
-      if (l.reverse_form_factor > 0 && !is_emitter(*l.receiver)) remainder[l.source->index] += l.reverse_form_factor * solved_.radiosity[l.receiver->index];
-      continue;
-    }
-    if (is_emitter(*l.receiver)) {
-      if (l.form_factor > 0) remainder[l.receiver->index] += l.form_factor * solved_.radiosity[l.source->index];
-      continue;
-    }
     forward_gathered[i] = l.form_factor > 0 && gathers(*l.receiver, *l.source, l.variation);
     backward_gathered[i] = l.reverse_form_factor > 0 && gathers(*l.source, *l.receiver, l.reverse_variation);
     if (forward_gathered[i]) ++count[l.receiver->index];
@@ -82,8 +75,8 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   std::vector<std::size_t> fill(gathered_begin_.begin(), gathered_begin_.end() - 1);
   for (std::size_t i = 0; i < solved_.links.size(); ++i) {
     const Link& l = solved_.links[i];
-    if (forward_gathered[i]) gathered_[fill[l.receiver->index]++] = {l.source, l.visible_fraction};
-    if (backward_gathered[i]) gathered_[fill[l.source->index]++] = {l.receiver, l.visible_fraction};
+    if (forward_gathered[i]) gathered_[fill[l.receiver->index]++] = {l.source, l.visible_fraction, is_emitter(*l.source)};
+    if (backward_gathered[i]) gathered_[fill[l.source->index]++] = {l.receiver, l.visible_fraction, is_emitter(*l.receiver)};
   }
 
   // The remainder pushed down to the leaves, scaled and reflected as the solve does, reconstructed smoothly.
@@ -121,12 +114,11 @@ const Element& FinalGather::leaf_at(int patch, const Vec3& point) const {
   return *e;
 }
 
-// V(x, s): the share of the unoccluded kernel from source patch s that reaches x, from stratified rays
-// toward the whole patch (one estimate serves every linked piece of it); four times as many rays where
-// the first ones disagree.
-double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, int source_patch) const {
-  const Patch& source = scene_.patches[source_patch];
-  SampleRng rng(mix_seed(point_seed(x), static_cast<std::uint64_t>(source_patch)));
+// V(x, s): the share of the unoccluded kernel from source element s that reaches x, from stratified
+// rays toward it; four times as many rays where the first ones disagree.
+double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element& element) const {
+  const Patch& source = scene_.patches[element.patch];
+  SampleRng rng(mix_seed(point_seed(x), element.key * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(element.patch)));
   double weighted_visible = 0, weighted_total = 0;
   int visible_count = 0, cast = 0;
   for (int round = 0; round < 2; ++round) {
@@ -138,7 +130,7 @@ double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, int source_pa
       bool visible[16];
       for (int i = 0; i < count; ++i) {
         from[i] = x;
-        to[i] = polygon_point(source.corners, source.corner_count, uv[start + i].first, uv[start + i].second);
+        to[i] = element.point(uv[start + i].first, uv[start + i].second);
       }
       solved_.visibility->visible(from, n, to, source.normal, count, visible);
       for (int i = 0; i < count; ++i) {
@@ -166,30 +158,15 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
   const Vec3 point = distance > 0 ? point_on_outline + std::min(0.5 * distance, 1e-6 * scene_.size()) / distance * towards_centre
                                   : point_on_outline;
   Rgb gathered(0.0);
-  std::vector<std::pair<int, double>> patch_visibility;  // V(x, patch), traced once per source patch
-  const auto visibility_of = [&](int source_patch) {
-    for (const auto& [q, v] : patch_visibility)
-      if (q == source_patch) return v;
-    patch_visibility.emplace_back(source_patch, visible_fraction(point, p.normal, source_patch));
-    return patch_visibility.back().second;
-  };
-  for (int q : emitters_) {
-    if (q == patch) continue;
-    const Patch& emitter = scene_.patches[q];
-    if (glm::dot(point - emitter.corners[0], emitter.normal) <= 0) continue;  // emitters light their front only
-    const double f = point_to_polygon_form_factor(point, p.normal, {emitter.corners.begin(), emitter.corners.begin() + emitter.corner_count});
-    if (f <= 0) continue;
-    const double v = solved_.visibility ? visibility_of(q) : 1.0;
-    gathered += f * v * solved_.radiosity[solved_.hierarchy->root(q).index];
-  }
+  const auto visibility_of = [&](const Element& source) { return visible_fraction(point, p.normal, source); };
   for (const Element* e = &leaf; e; e = e->parent) {
     for (std::size_t i = gathered_begin_[e->index]; i < gathered_begin_[e->index + 1]; ++i) {
       const GatheredSource& g = gathered_[i];
       const double f = point_to_polygon_form_factor(point, p.normal, g.source->polygon());
       if (f <= 0) continue;
-      // Rays only where the link may be occluded: where its samples saw a blocker.
-      const bool trace = solved_.visibility && g.visible_fraction < 1;
-      const double v = trace ? visibility_of(g.source->patch) : 1.0;
+      // Rays only where the link may be occluded: toward emitters always, elsewhere where its samples saw a blocker.
+      const bool trace = solved_.visibility && (g.emitter || g.visible_fraction < 1);
+      const double v = trace ? visibility_of(*g.source) : 1.0;
       gathered += f * v * solved_.radiosity[g.source->index];
     }
   }

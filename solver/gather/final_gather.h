@@ -1,12 +1,11 @@
 // The final gather (the "local pass" of Lischinski, Tampieri & Greenberg 1993; Smits, Arvo &
 // Greenberg 1994): radiosity at an output point evaluated from the solved hierarchy rather than
 // interpolated between leaves,
-//   B(x) = E + S_leaf rho [ sum over emitter patches e of F(x -> e) V(x, e) B_e
-//                          + sum over gathered links of x's leaf and its ancestors of F(x -> s) V(x, s) B_s ] + R(x),
+//   B(x) = E + S_leaf rho [ sum over gathered links of x's leaf and its ancestors of F(x -> s) V(x, s) B_s ] + R(x),
 // F(x -> s) Lambert's exact point-to-polygon form factor, V(x, s) the kernel-weighted visible fraction
-// of stratified shadow rays toward s's patch, S_leaf the solve's form-factor correction of the leaf, and R(x)
-// the smooth reconstruction of what the other links carry. Direct light is gathered at every point
-// from each emitter as a whole (links from emitters only carry it in the solve). A link is gathered where the light it
+// of stratified shadow rays toward s, S_leaf the solve's form-factor correction of the leaf, and R(x)
+// the smooth reconstruction of what the other links carry. Links from emitters are gathered wherever
+// rays are traced; any other link where the light it
 // carries may vary over its receiver by more than gather_eps of the largest reflected radiosity,
 // rho_r B_s (k_max - k_min) A_s, the conservative bound on its variation, in units of light.
 #pragma once
@@ -49,14 +48,14 @@ class FinalGather {
   struct GatheredSource {
     const Element* source;
     float visible_fraction;  // of the link's own samples
+    bool emitter;
   };
   const Element& leaf_at(int patch, const Vec3& point) const;
-  double visible_fraction(const Vec3& x, const Vec3& n, int source_patch) const;
+  double visible_fraction(const Vec3& x, const Vec3& n, const Element& source) const;
 
   const Scene& scene_;
   SolvedHierarchy solved_;
   int gather_rays_;
-  std::vector<int> emitters_;                // emitter patches: direct light is gathered from each whole
   std::vector<std::size_t> gathered_begin_;  // gathered links into element e: [begin[e], begin[e+1])
   std::vector<GatheredSource> gathered_;
   std::size_t gathered_link_count_ = 0;

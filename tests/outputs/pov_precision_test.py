@@ -15,12 +15,13 @@ SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 
 
 class PovPrecision(unittest.TestCase):
+    # Smooth reconstruction: POV-Ray then interpolates exactly the leaves' vertex values, whose maximum bounds every pixel.
     def test_no_pixel_of_the_red_wall_is_brighter_than_its_vertices(self):
         with tempfile.TemporaryDirectory() as d:
             out = os.path.join(d, "cornell")
             bake = subprocess.run([CLI, "bake", os.path.join(SOURCE, "examples", "cornell", "cornell.obj"), "-o", out,
                                    "--pov", "--camera", os.path.join(SOURCE, "examples", "cornell", "camera.json"),
-                                   "--exposure", "2", "--eps", "0.01"], capture_output=True, text=True, timeout=600)
+                                   "--exposure", "2", "--eps", "0.01", "--reconstruction", "smooth"], capture_output=True, text=True, timeout=600)
             self.assertEqual(bake.returncode, 0, bake.stderr)
             with open(os.path.join(out, "scene.inc")) as f:
                 inc = f.read()

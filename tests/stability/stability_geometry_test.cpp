@@ -153,15 +153,18 @@ void expect_floor_lit_exactly_by_a_huge_emitter(bool walled) {
   expect_finite_and_non_negative(s);
   const std::vector<Vec3> seen =
       walled ? std::vector<Vec3>{{0, 1, 0}, {1, 1, 0}, {1, 1, 1}, {0, 1, 1}} : corners_of(scene.patches.back());
-  double exact = 0, area = 0;
-  for (const Leaf& leaf : s.leaves) {
-    if (scene.patches[leaf.patch].object != floor) continue;
-    exact += 0.5 * leaf_mean_form_factor(leaf, {0, 1, 0}, seen) * leaf.area;
-    area += leaf.area;
-  }
-  exact /= area;
-  const double got = s.object_mean_radiosity(floor).r;
-  EXPECT_NEAR(got / exact, 1, 0.02) << "exact floor mean " << exact << ", got " << got;
+  // What every output shows: the gathered radiosity at 32 x 32 cell centres, against Kd times Lambert's
+  // exact form factor from each.
+  double exact = 0, got = 0;
+  const int floor_patch = 0;
+  ASSERT_EQ(scene.patches[floor_patch].object, floor);
+  for (int i = 0; i < 32; ++i)
+    for (int j = 0; j < 32; ++j) {
+      const Vec3 x((i + 0.5) / 32, 0, (j + 0.5) / 32);
+      exact += 0.5 * point_to_polygon_form_factor(x, {0, 1, 0}, seen);
+      got += s.radiosity_at(floor_patch, x).r;
+    }
+  EXPECT_NEAR(got / exact, 1, 0.02) << "exact floor mean " << exact / 1024 << ", got " << got / 1024;
 }
 
 TEST(Emitters, EmitterFarLargerThanTheReceiverIsResolved) { expect_floor_lit_exactly_by_a_huge_emitter(false); }
