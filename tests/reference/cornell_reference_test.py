@@ -60,7 +60,7 @@ class CornellReference(unittest.TestCase):
             self.assertTrue(np.all(relative <= 1.1 * self.committed["target_error"]), face)
 
     def test_a_fresh_run_reproduces_every_face_and_object(self):
-        fresh = pt.face_means(pt.PathTracer(self.scene), 8000, seed=1001)
+        fresh = pt.face_means(pt.PathTracer(self.scene), 24000, seed=1001)
         for f, face in enumerate(self.committed["faces"]):
             for key in ("B", "direct"):
                 self.assert_within_combined_error(fresh[key][f], fresh[key + "_se"][f], face[key], face[key + "_se"],
