@@ -5,6 +5,7 @@ and with a sample of the committed floor cells within 4 combined standard errors
 must agree with the exact direct light and with a third, independent path tracer.
 """
 
+import csv
 import json
 import math
 import os
@@ -31,6 +32,13 @@ THIRD_TRACER_FLOOR, THIRD_TRACER_RELATIVE_ERROR = np.array([0.1722, 0.0813, 0.03
 def committed_faces():
     with open(DATA / "cornell_faces.json") as f:
         return json.load(f)
+
+
+def committed_grid():
+    with open(DATA / "cornell_floor_grid.csv") as f:
+        rows = list(csv.DictReader(f))
+    with open(DATA / "cornell_floor_grid.json") as f:
+        return rows, json.load(f)
 
 
 class CornellReference(unittest.TestCase):
@@ -83,6 +91,31 @@ class CornellReference(unittest.TestCase):
         mean, se = np.array(floor["B"]) / math.pi, np.array(floor["B_se"]) / math.pi
         self.assert_within_combined_error(mean, se, THIRD_TRACER_FLOOR, THIRD_TRACER_RELATIVE_ERROR * THIRD_TRACER_FLOOR,
                                           "floor over pi")
+
+    def test_a_fresh_run_reproduces_a_sample_of_floor_cells(self):
+        rows, definition = committed_grid()
+        grid = pt.receiver_grid(self.scene, definition["receiver"], definition["n"])
+        for key in ("origin", "u_axis", "v_axis", "normal"):
+            self.assertTrue(np.allclose(grid[key], definition[key], rtol=0, atol=1e-9 * 559.2), key)
+        self.assertEqual([(int(r["i"]), int(r["j"])) for r in rows], list(zip(grid["i"], grid["j"])))
+        cells = np.arange(0, len(rows), 61)
+        fresh = pt.point_radiosity(pt.PathTracer(self.scene), grid["points"][cells],
+                                   np.tile(grid["normal"], (len(cells), 1)), 4000, seed=1002)
+        for k, cell in enumerate(cells):
+            row = rows[cell]
+            self.assert_within_combined_error(fresh["B"][k], fresh["B_se"][k], [float(row[c]) for c in "rgb"],
+                                              [float(row[c + "_se"]) for c in "rgb"], f"cell {row['i']},{row['j']}")
+
+    def test_the_floor_cells_average_to_the_floor_mean(self):
+        # The cells tile the floor's bounding rectangle (the floor but for a 3.2 mm sliver), so the
+        # mean of their centres is the floor mean up to the midpoint rule's error where the blocks'
+        # outlines cross cells, well within the floor mean's 0.3%.
+        rows, _ = committed_grid()
+        cells = np.array([[float(r[c]) for c in "rgb"] for r in rows])
+        cells_se = np.array([[float(r[c + "_se"]) for c in "rgb"] for r in rows])
+        floor = self.committed["objects"]["floor"]
+        self.assert_within_combined_error(cells.mean(0), np.sqrt((cells_se ** 2).sum(0)) / len(cells), floor["B"],
+                                          floor["B_se"], "mean of the floor's cells")
 
 
 if __name__ == "__main__":

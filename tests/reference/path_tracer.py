@@ -549,7 +549,7 @@ def _json(document):
 
 
 def _listed(values):
-    return [float(f"{v:.10g}") for v in values]
+    return [float(f"{v + 0.0:.10g}") for v in values]  # + 0.0: no "-0.0"
 
 
 def _traced(run, args, progress):
