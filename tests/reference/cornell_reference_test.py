@@ -48,7 +48,8 @@ class CornellReference(unittest.TestCase):
         cls.committed = committed_faces()
 
     def assert_within_combined_error(self, fresh, fresh_se, committed, committed_se, what):
-        fresh, fresh_se, committed, committed_se = (np.asarray(a, float) for a in (fresh, fresh_se, committed, committed_se))
+        fresh, fresh_se, committed, committed_se = (np.asarray(a, float)
+                                                    for a in (fresh, fresh_se, committed, committed_se))
         bound = SIGMAS * np.hypot(fresh_se, committed_se)
         self.assertTrue(np.all(np.abs(fresh - committed) <= bound),
                         f"{what}: fresh {fresh} +- {fresh_se} vs committed {committed} +- {committed_se}")
@@ -89,8 +90,8 @@ class CornellReference(unittest.TestCase):
     def test_committed_floor_agrees_with_a_third_path_tracer(self):
         floor = self.committed["objects"]["floor"]
         mean, se = np.array(floor["B"]) / math.pi, np.array(floor["B_se"]) / math.pi
-        self.assert_within_combined_error(mean, se, THIRD_TRACER_FLOOR, THIRD_TRACER_RELATIVE_ERROR * THIRD_TRACER_FLOOR,
-                                          "floor over pi")
+        self.assert_within_combined_error(mean, se, THIRD_TRACER_FLOOR,
+                                          THIRD_TRACER_RELATIVE_ERROR * THIRD_TRACER_FLOOR, "floor over pi")
 
     def test_a_fresh_run_reproduces_a_sample_of_floor_cells(self):
         rows, definition = committed_grid()

@@ -8,8 +8,10 @@ triangles analytically. Conventions (those of README.md "Scene conventions"):
   H being the irradiance. "Direct" is the one-bounce part Ke(x) + Kd(x) * H_emitted(x), where
   H_emitted counts only the emitters' own Ke.
 - MTL: Kd is the diffuse reflectance, Ke the emitted radiosity, per RGB channel; missing lines are 0.
-- Surfaces are one-sided: the front is the side from which the corners run counter-clockwise. A ray reaching a back face is absorbed there; an emitter emits from its
-  front only. Every face, front or back, blocks light.
+  A face needs a defined material: there is no default one.
+- Surfaces are one-sided: the front is the side from which the corners run counter-clockwise. A
+  ray reaching a back face is absorbed there; an emitter emits from its front only. Every face,
+  front or back, blocks light.
 - Objects are named by `o`, else by `g`, else by the file's stem; faces with the same name join one
   object. Each `f` polygon is a face: triangles are kept, larger polygons are ear-clipped in their
   plane, clipping the ear with the shortest diagonal first (a non-planar quad splits along its
@@ -21,7 +23,8 @@ triangles analytically. Conventions (those of README.md "Scene conventions"):
   at an edge (the closed boxes). Paths run unabridged until their throughput drops below
   `roulette_throughput`, then Russian roulette keeps them unbiased: there is no truncation error.
 - Rays start 1e-7 of the scene's bounding-box diagonal off the surface, along its front normal.
-- Deterministic: every face or point batch draws from numpy's Generator seeded with (seed, index).
+- Deterministic: every face or batch of points draws from numpy's Generator seeded with (seed,
+  pilot or final run, index of the face or of the batch's first point).
   Every mean comes with its standard error (sample standard deviation / sqrt(samples)).
 
 Command line (`python3 path_tracer.py -h`); each writes means and standard errors of B (and of
@@ -115,8 +118,8 @@ def triangulate(corners):
         return [(0, 1, 2)]
     normal = newell_vector(corners)
     normal = normal / np.linalg.norm(normal)
-    helper = np.eye(3)[np.argmin(np.abs(normal))]
-    u = np.cross(normal, helper)
+    least_aligned_axis = np.eye(3)[np.argmin(np.abs(normal))]
+    u = np.cross(normal, least_aligned_axis)
     u /= np.linalg.norm(u)
     v = np.cross(normal, u)
     flat = np.stack([(corners - corners[0]) @ u, (corners - corners[0]) @ v], axis=1)
@@ -654,7 +657,8 @@ def main(argv=None):
         values = np.array([[float(x) for x in r[:6]] for r in rows if r]).reshape(-1, 6)
         located = tracer.locate(values[:, :3], values[:, 3:] / np.linalg.norm(values[:, 3:], axis=1)[:, None])
         if np.any(located < 0):
-            raise SystemExit(f"{args.probes}: point {int(np.argmin(located)) + 1} lies on no face facing along its normal")
+            raise SystemExit(f"{args.probes}: point {int(np.argmin(located)) + 1} lies on no face "
+                             "facing along its normal")
         labels = [[f"{v:.9g}" for v in row[:3]] for row in values]
         _write_points(tracer, args, values[:, :3], values[:, 3:], labels, ["x", "y", "z"], True)
     else:

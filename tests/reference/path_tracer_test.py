@@ -7,7 +7,6 @@ catalogue, Lambert's contour formula), not from the tracer.
 
 import csv
 import json
-import math
 import os
 import pathlib
 import subprocess
