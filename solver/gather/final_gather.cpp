@@ -36,14 +36,12 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
     : scene_(scene), solved_(std::move(solved)), gather_rays_(settings.gather_rays) {
   const Hierarchy& hierarchy = *solved_.hierarchy;
   const std::size_t element_count = solved_.radiosity.size();
-  std::vector<const Element*> elements(element_count);
-  for (int p = 0; p < hierarchy.patch_count(); ++p)
-    for_each_element(hierarchy.root(p), [&](const Element& e) { elements[e.index] = &e; });
   // The reference is the largest reflected radiosity: what texels show, not the lamp's own.
   double reflected_max = 0;
-  for (const Element* e : elements)
-    if (e->is_leaf())
-      reflected_max = std::max(reflected_max, max_channel(solved_.radiosity[e->index] - scene_.material_of(scene_.patches[e->patch]).emission));
+  for (int p = 0; p < hierarchy.patch_count(); ++p)
+    for_each_element(hierarchy.root(p), [&](const Element& e) {
+      if (e.is_leaf()) reflected_max = std::max(reflected_max, max_channel(solved_.radiosity[e.index] - scene_.material_of(scene_.patches[p]).emission));
+    });
   const double threshold = settings.gather_eps * reflected_max;
   const auto is_emitter = [&](const Element& e) { return scene_.material_of(scene_.patches[e.patch]).is_emitter(); };
   // Where rays are traced, links from emitters are always gathered: their samples may have missed a
@@ -158,7 +156,6 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
   const Vec3 point = distance > 0 ? point_on_outline + std::min(0.5 * distance, 1e-6 * scene_.size()) / distance * towards_centre
                                   : point_on_outline;
   Rgb gathered(0.0);
-  const auto visibility_of = [&](const Element& source) { return visible_fraction(point, p.normal, source); };
   for (const Element* e = &leaf; e; e = e->parent) {
     for (std::size_t i = gathered_begin_[e->index]; i < gathered_begin_[e->index + 1]; ++i) {
       const GatheredSource& g = gathered_[i];
@@ -166,7 +163,7 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
       if (f <= 0) continue;
       // Rays only where the link may be occluded: toward emitters always, elsewhere where its samples saw a blocker.
       const bool trace = solved_.visibility && (g.emitter || g.visible_fraction < 1);
-      const double v = trace ? visibility_of(*g.source) : 1.0;
+      const double v = trace ? visible_fraction(point, p.normal, *g.source) : 1.0;
       gathered += f * v * solved_.radiosity[g.source->index];
     }
   }

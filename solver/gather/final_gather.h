@@ -5,9 +5,9 @@
 // F(x -> s) Lambert's exact point-to-polygon form factor, V(x, s) the kernel-weighted visible fraction
 // of stratified shadow rays toward s, S_leaf the solve's form-factor correction of the leaf, and R(x)
 // the smooth reconstruction of what the other links carry. Links from emitters are gathered wherever
-// rays are traced; any other link where the light it
-// carries may vary over its receiver by more than gather_eps of the largest reflected radiosity,
-// rho_r B_s (k_max - k_min) A_s, the conservative bound on its variation, in units of light.
+// rays are traced; any other link where the light it carries may vary over its receiver by more than
+// gather_eps of the largest reflected radiosity: rho_r B_s (k_max - k_min) A_s, the conservative bound
+// on its variation, in units of light.
 #pragma once
 
 #include <atomic>
@@ -16,7 +16,6 @@
 #include <vector>
 
 #include "solver/hierarchy/element_tree.h"
-#include "solver/plan/effect_plan.h"
 #include "solver/reconstruction/reconstruction.h"
 #include "solver/refinement/refinement.h"
 #include "solver/refinement/visibility.h"
@@ -42,7 +41,6 @@ class FinalGather {
 
   std::uint64_t rays() const { return rays_.load(std::memory_order_relaxed); }
   std::size_t gathered_links() const { return gathered_link_count_; }
-  const SolvedHierarchy& solved() const { return solved_; }
 
  private:
   struct GatheredSource {

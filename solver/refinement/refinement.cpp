@@ -17,7 +17,6 @@ constexpr int kMaxDepth = 24;           // below this an element is ~1e-7 of its
 constexpr int kWeightPoints = 16;       // receiver points for the penumbra weight
 constexpr int kWeightRaysPerPoint = 16; // rays from each point to each emitter
 
-
 bool in_front(const Patch& p, const Patch& of, double tolerance) {
   for (int i = 0; i < p.corner_count; ++i)
     if (glm::dot(p.corners[i] - of.corners[0], of.normal) > tolerance) return true;
@@ -65,6 +64,22 @@ bool elements_touch(const Element& a, const Vec3& na, const Element& b, const Ve
   for (int j = 0; j < b.corner_count; ++j)
     if (segment_meets_polygon(b.corners[j], b.corners[(j + 1) % b.corner_count], a, na, tolerance)) return true;
   return false;
+}
+
+// Samples of visible_fraction x F(x -> other) / A_other over the points: Lambert's exact point-to-polygon
+// form factor standing in for the kernel, bounded where the kernel is not (elements that touch).
+KernelBounds point_form_factor_samples(const std::vector<Vec3>& points, const Vec3& normal, const Element& other,
+                                       double visible_fraction) {
+  KernelBounds k;
+  k.k_min = HUGE_VAL;
+  const auto polygon = other.polygon();
+  for (const Vec3& x : points) {
+    const double value = visible_fraction * point_to_polygon_form_factor(x, normal, polygon) / other.area;
+    k.k_max = std::max(k.k_max, value);
+    k.k_min = std::min(k.k_min, value);
+    k.k_mean += value / static_cast<double>(points.size());
+  }
+  return k;
 }
 
 // Whether a is smaller than b beyond rounding. Equal elements (the two sides of M2, a floor quarter and
@@ -322,15 +337,7 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching) {
     // exact point-to-polygon form factor F(x -> other)/A_other is bounded: its samples, scaled by the
     // visible fraction, stand in for the kernel's.
     const auto point_kernel = [&](const std::vector<Vec3>& points, const Vec3& normal, const Element& other) {
-      KernelBounds k;
-      k.k_min = HUGE_VAL;
-      const auto polygon = other.polygon();
-      for (const Vec3& x : points) {
-        const double value = v.visible_fraction * point_to_polygon_form_factor(x, normal, polygon) / other.area;
-        k.k_max = std::max(k.k_max, value);
-        k.k_min = std::min(k.k_min, value);
-        k.k_mean += value / n;
-      }
+      KernelBounds k = point_form_factor_samples(points, normal, other, v.visible_fraction);
       if (settings_.lower_bound == LowerBound::zero) k.k_min = 0;
       return k;
     };
@@ -374,11 +381,11 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching) {
   if (possible <= sampled_range || widened_worst(possible) <= settings_.eps) return v;
   const double range = std::max(unsampled_kernel_range(from_r, pr.normal, s), unsampled_kernel_range(from_s, ps.normal, r));
   if (range <= sampled_range) return v;
-  const Verdicts sampled = v;
-  record(widened(range), widened(range));
   // The estimate stays the samples'; only bounds and variations widen.
-  v.forward.form_factor = sampled.forward.form_factor;
-  v.backward.form_factor = sampled.backward.form_factor;
+  const double forward_estimate = v.forward.form_factor, backward_estimate = v.backward.form_factor;
+  record(widened(range), widened(range));
+  v.forward.form_factor = forward_estimate;
+  v.backward.form_factor = backward_estimate;
   return v;
 }
 
@@ -417,15 +424,8 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
     // Lambert's exact point-to-polygon form factor averaged over the samples, scaled by their visible
     // fraction, as touching elements carry: no sample of the source can miss its kernel's peak. Too
     // small to split and still unresolved, a link carries it whatever the transport.
-    const Patch& pr = scene_.patches[r.patch];
-    const Patch& ps = scene_.patches[s.patch];
-    const auto r_polygon = r.polygon(), s_polygon = s.polygon();
-    double f_rs = 0, f_sr = 0;
-    for (const Vec3& x : v.receiver_points) f_rs += point_to_polygon_form_factor(x, pr.normal, s_polygon);
-    for (const Vec3& y : v.source_points) f_sr += point_to_polygon_form_factor(y, ps.normal, r_polygon);
-    const double n = static_cast<double>(v.receiver_points.size());
-    if (v.forward_carries) forward = v.visible_fraction * f_rs / n;
-    if (v.backward_carries) backward = v.visible_fraction * f_sr / n;
+    if (v.forward_carries) forward = point_form_factor_samples(v.receiver_points, nr, s, v.visible_fraction).k_mean * s.area;
+    if (v.backward_carries) backward = point_form_factor_samples(v.source_points, ns, r, v.visible_fraction).k_mean * r.area;
   }
   if (forward <= 0 && backward <= 0) return;
   count_link();
