@@ -171,12 +171,13 @@ Solution solve_scene(const Scene& scene, const SolverSettings& settings, Progres
                            std::move(refined.solve.leaf_scale), std::move(visibility)};
     solution.gather = std::make_shared<const FinalGather>(scene, std::move(solved), settings);
     stats.gathered_links = solution.gather->gathered_links();
-    // Vertex colours are gathered too, so that every output shows the same values.
+    // Vertex colours are gathered too, so that every output shows the same values; at the position
+    // as the mesh files store it (single precision), so that a probe there reads the same bits.
     ConformingMesh& mesh = solution.mesh;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.positions.size(), 256), [&](const auto& range) {
       enable_flush_to_zero();
       for (std::size_t v = range.begin(); v != range.end(); ++v)
-        mesh.radiosity[v] = solution.gather->at(mesh.vertex_patch[v], mesh.positions[v]);
+        mesh.radiosity[v] = solution.gather->at(mesh.vertex_patch[v], single_precision(mesh.positions[v]));
       if (progress && progress->cancelled()) throw Interrupted();
     });
     stats.seconds.gather = seconds_since(gather_start);

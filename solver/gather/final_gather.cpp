@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 
 #include "solver/math/geometry.h"
 #include "solver/refinement/form_factor.h"
@@ -21,13 +20,6 @@ double inside_margin(const Element& e, const Vec3& normal, const Vec3& point) {
     if (length > 0) margin = std::min(margin, glm::dot(glm::cross(edge, point - a), normal) / length);
   }
   return margin;
-}
-
-// A seed from the point's bits: the same point draws the same rays on any thread.
-std::uint64_t point_seed(const Vec3& p) {
-  std::uint64_t bits[3];
-  std::memcpy(bits, &p, sizeof bits);
-  return mix_seed(mix_seed(bits[0], bits[1]), bits[2]);
 }
 
 }  // namespace
@@ -59,8 +51,12 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   std::vector<char> forward_gathered(solved_.links.size()), backward_gathered(solved_.links.size());
   for (std::size_t i = 0; i < solved_.links.size(); ++i) {
     const Link& l = solved_.links[i];
-    forward_gathered[i] = l.form_factor > 0 && gathers(*l.receiver, *l.source, l.variation);
-    backward_gathered[i] = l.reverse_form_factor > 0 && gathers(*l.source, *l.receiver, l.reverse_variation);
+    // Links from emitters that the samples saw no part of are traced as well (refinement keeps them).
+    const auto carries = [&](double form_factor, const Element& source) {
+      return form_factor > 0 || (solved_.visibility && is_emitter(source));
+    };
+    forward_gathered[i] = carries(l.form_factor, *l.source) && gathers(*l.receiver, *l.source, l.variation);
+    backward_gathered[i] = carries(l.reverse_form_factor, *l.receiver) && gathers(*l.source, *l.receiver, l.reverse_variation);
     if (forward_gathered[i]) ++count[l.receiver->index];
     else remainder[l.receiver->index] += l.form_factor * solved_.radiosity[l.source->index];
     if (backward_gathered[i]) ++count[l.source->index];
@@ -113,10 +109,12 @@ const Element& FinalGather::leaf_at(int patch, const Vec3& point) const {
 }
 
 // V(x, s): the share of the unoccluded kernel from source element s that reaches x, from stratified
-// rays toward it; four times as many rays where the first ones disagree.
+// rays toward it; four times as many rays where the first ones disagree. Every point aims at the same
+// points of s, so V changes only where a ray crosses a silhouette: smooth shadows, no grain, and no
+// jump between neighbouring points or leaves.
 double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element& element) const {
   const Patch& source = scene_.patches[element.patch];
-  SampleRng rng(mix_seed(point_seed(x), element.key * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(element.patch)));
+  SampleRng rng(mix_seed(element.key, static_cast<std::uint64_t>(element.patch)));
   double weighted_visible = 0, weighted_total = 0;
   int visible_count = 0, cast = 0;
   for (int round = 0; round < 2; ++round) {
@@ -167,7 +165,8 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
       gathered += f * v * solved_.radiosity[g.source->index];
     }
   }
-  const Rgb b = m.emission + solved_.leaf_scale[leaf.index] * m.reflectance * gathered + radiosity_at(remainder_, patch, point);
+  // Point form factors are exact: the leaf's form-factor correction belongs to the remainder alone.
+  const Rgb b = m.emission + m.reflectance * gathered + radiosity_at(remainder_, patch, point);
   return glm::max(b, Rgb(0.0));
 }
 

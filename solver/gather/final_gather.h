@@ -1,10 +1,10 @@
 // The final gather (the "local pass" of Lischinski, Tampieri & Greenberg 1993; Smits, Arvo &
 // Greenberg 1994): radiosity at an output point evaluated from the solved hierarchy rather than
 // interpolated between leaves,
-//   B(x) = E + S_leaf rho [ sum over gathered links of x's leaf and its ancestors of F(x -> s) V(x, s) B_s ] + R(x),
+//   B(x) = E + rho [ sum over gathered links of x's leaf and its ancestors of F(x -> s) V(x, s) B_s ] + R(x),
 // F(x -> s) Lambert's exact point-to-polygon form factor, V(x, s) the kernel-weighted visible fraction
-// of stratified shadow rays toward s, S_leaf the solve's form-factor correction of the leaf, and R(x)
-// the smooth reconstruction of what the other links carry. Links from emitters are gathered wherever
+// of stratified shadow rays toward s, and R(x) the smooth reconstruction of what the other links
+// carry (scaled by each leaf's form-factor correction, as the solve does). Links from emitters are gathered wherever
 // rays are traced; any other link where the light it carries may vary over its receiver by more than
 // gather_eps of the largest reflected radiosity: rho_r B_s (k_max - k_min) A_s, the conservative bound
 // on its variation, in units of light.

@@ -14,4 +14,11 @@ using Rgb = glm::dvec3;  // linear RGB: reflectance, or radiosity (exitance, W/m
 
 inline double max_channel(const Rgb& c) { return std::max({c.r, c.g, c.b}); }
 
+// The point as single-precision files (PLY, glTF) store it. Volatile: GCC 12 at -O3 vectorises the
+// x and y round trips through float into a plain copy.
+inline Vec3 single_precision(const Vec3& p) {
+  const volatile float x = static_cast<float>(p.x), y = static_cast<float>(p.y), z = static_cast<float>(p.z);
+  return Vec3(x, y, z);
+}
+
 }  // namespace penumbra
