@@ -2,6 +2,7 @@
 // formula over the unoccluded part of the emitter, study/exact_reference, itself checked against
 // brute force), and M1/M2 against their closed-form form factors, at the defaults.
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -43,6 +44,7 @@ TEST(FinalGather, M3FloorIsCloserToTheExactAnswerThanTheSmoothReconstruction) {
   const Solution g = solve_scene(scene, gathered);
   const Solution s = solve_scene(scene, smooth);
   const double gather_rms = m3_floor_rms(g, scene), smooth_rms = m3_floor_rms(s, scene);
+  std::printf("M3 floor, RMS against the exact answer over its peak: gathered %.5f, smooth %.5f\n", gather_rms, smooth_rms);
   EXPECT_LT(gather_rms, 0.5 * smooth_rms) << "gather " << gather_rms << ", smooth " << smooth_rms;
   EXPECT_LT(gather_rms, 0.005);
   EXPECT_GT(g.gather_rays(), 0u);  // shadow rays from the points, toward the light
