@@ -171,8 +171,9 @@ class PixelSurvey:
         geo.write_probe_points(path, self.probe_points, self.probe_normals)
 
     def smooth_pixels(self, radiosity):
-        """(rows, columns, probed radiosity) of the pixels where the reconstruction is smooth: the four
-        probes around each agree with the centre within 2% and their mean with it within 0.3%."""
+        """(rows, columns, probed radiosity, index of each among the pixels) of the pixels where the
+        reconstruction is smooth: the four probes around each agree with the centre within 2% and
+        their mean with it within 0.3%."""
         groups = radiosity.reshape(-1, 5, 3)
         centre, around = groups[:, 0], groups[:, 1:]
         scale = np.maximum(centre, 1e-300)
@@ -181,7 +182,46 @@ class PixelSurvey:
         keep = (spread <= 0.02) & (curvature <= 0.003) & np.all(centre > 0, axis=1)
         rows = np.array([p[0] for p in self.pixels])[keep]
         cols = np.array([p[1] for p in self.pixels])[keep]
-        return rows, cols, centre[keep]
+        return rows, cols, centre[keep], np.flatnonzero(keep)
+
+    def shown(self, mode, out_dir, radiosity, chosen):
+        """What a render of `mode` should show at the chosen pixels' centres, before exposure: the probed
+        radiosity for lightmaps (texels are gathered like probes), the linear interpolation of mesh.ply's
+        vertex colours for vertex colours (gathered at the vertices only, so not the probe inside a
+        large triangle)."""
+        if mode != "vertex colours":
+            return radiosity
+        return vertex_colours_at(os.path.join(out_dir, "mesh.ply"), self.probe_points[0::5][chosen],
+                                 self.probe_normals[0::5][chosen])
+
+
+def vertex_colours_at(ply, points, normals):
+    """Barycentric interpolation of the PLY's vertex radiosity at each point, over the triangle facing
+    the point's normal whose plane holds it and that contains it."""
+    vertices, triangles = geo.read_binary_ply(ply)
+    positions = np.stack([vertices[c] for c in "xyz"], axis=1).astype(np.float64)
+    radiosity = np.stack([vertices[f"radiosity_{c}"] for c in "rgb"], axis=1).astype(np.float64)
+    a, b, c = (positions[triangles[:, k]] for k in range(3))
+    normal = np.cross(b - a, c - a)
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    size = np.ptp(positions, axis=0).max()
+    values = []
+    for point, facing in zip(points, normals):
+        near = np.flatnonzero((normal @ facing > 0.99) & (np.abs(np.einsum("ij,ij->i", point - a, normal)) < 1e-5 * size))
+        e1, e2, d = b[near] - a[near], c[near] - a[near], point - a[near]
+        d11, d12, d22 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
+        d1, d2 = (d * e1).sum(1), (d * e2).sum(1)
+        denominator = d11 * d22 - d12 * d12
+        v = (d22 * d1 - d12 * d2) / denominator
+        w = (d11 * d2 - d12 * d1) / denominator
+        u = 1 - v - w
+        inside = np.min([u, v, w], axis=0)
+        best = int(np.argmax(inside))
+        if inside[best] < -1e-6:
+            raise AssertionError(f"no triangle of {ply} holds {point.tolist()}")
+        t = triangles[near[best]]
+        values.append(u[best] * radiosity[t[0]] + v[best] * radiosity[t[1]] + w[best] * radiosity[t[2]])
+    return np.array(values)
 
 
 def texel_size(scene, lightmap_res):
@@ -247,9 +287,10 @@ class PovRayOnM3(unittest.TestCase):
             np.testing.assert_allclose(image[interior], materials["light"]["Ke"][0] / math.pi * EXPOSURE, rtol=0.01,
                                        err_msg=mode)
 
-    def test_floor_pixels_show_probed_radiosity(self):
+    def test_floor_pixels_show_the_baked_radiosity(self):
         for mode, image in self.image.items():
-            rows, cols, radiosity = self.survey.smooth_pixels(self.probed[mode])
+            rows, cols, radiosity, chosen = self.survey.smooth_pixels(self.probed[mode])
+            radiosity = self.survey.shown(mode, self.out[mode], radiosity, chosen)
             # The gather's penumbrae step by a few percent where neighbouring leaves link other pieces
             # of the light: only the floor outside them is smooth, a fifth of it.
             self.assertGreater(len(rows), 0.2 * len(self.survey.pixels), f"{mode}: too few smooth floor pixels")
@@ -344,11 +385,12 @@ class PovRayOnCornell(unittest.TestCase):
             self.assertTrue(np.all(shown["beside the block"] < 0.8 * shown["open floor"]), f"{mode}: {shown}")
         self.assertTrue(np.all(self.extra_probed[0] < 0.8 * self.extra_probed[1]), self.extra_probed)
 
-    def test_floor_and_back_wall_pixels_show_probed_radiosity(self):
+    def test_floor_and_back_wall_pixels_show_the_baked_radiosity(self):
         for mode, image in self.image.items():
-            rows, cols, radiosity = self.survey.smooth_pixels(self.probed[mode])
+            rows, cols, radiosity, chosen = self.survey.smooth_pixels(self.probed[mode])
             seen = {str(name) for name in self.survey.object[rows, cols]}
             self.assertEqual(seen, {"floor", "back_wall"}, mode)
+            radiosity = self.survey.shown(mode, self.out[mode], radiosity, chosen)
             # Most of the box lies in some block's penumbra, where the gather steps by a few percent
             # between leaves: 2% of the pixels (about 40) are smooth enough to compare.
             self.assertGreater(len(rows), 0.02 * len(self.survey.pixels), f"{mode}: too few smooth pixels")
