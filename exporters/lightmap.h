@@ -6,7 +6,7 @@
 // u in [i/W, (i+1)/W] and v in [1-(r+1)/H, 1-r/H]; its centre is at ((i+0.5)/W, 1-(r+0.5)/H).
 //
 // The stages live in exporters/lightmap/: the atlas (UV validation, charts, packing), the rasteriser
-// (texels, box filter, dilation) and the writers (EXR, lightmapped OBJ/MTL).
+// (texels at their centres, dilation) and the writers (EXR, lightmapped OBJ/MTL).
 #pragma once
 
 #include <array>
@@ -51,7 +51,7 @@ LightmapAtlas build_lightmap_atlas(const Scene& scene, const LightmapOptions& op
                                    std::vector<std::string>* warnings);
 
 // Writes OUTDIR/lightmaps/<object>.exr for every object of the atlas: each covered texel is the
-// solution's reconstruction (radiosity_at) box-filtered over the texel's footprint on the surface;
+// solution's radiosity_at at the texel's centre on the surface;
 // empty texels are dilated from their covered neighbours and the rest take the object's mean, so
 // bilinear lookups never pull in black. Throws NumericalError on a non-finite value and OutputError
 // when a file cannot be written.

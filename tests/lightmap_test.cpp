@@ -366,8 +366,8 @@ TEST(LightmapTest, TexelsFollowTheReconstructionOfSolverLeaves) {
       const Vec2 centre((x + 0.5) / image.width, 1 - (row + 0.5) / image.height);
       const auto point = surface_at(scene.patches[0], atlas.patch_uv[0], centre);
       if (!point || point->x < 0.05 || point->x > 0.95 || point->z < 0.05 || point->z > 0.95) continue;
-      // A 3 x 3 box filter of a piecewise-linear field stays close to its value at the centre.
-      EXPECT_LT(relative_difference(image.at(x, row), radiosity_at(solution.mesh, 0, *point)), 0.01)
+      // Each texel holds the reconstruction at its centre (to float precision).
+      EXPECT_LT(relative_difference(image.at(x, row), radiosity_at(solution.mesh, 0, *point)), 1e-5)
           << "texel " << x << ", " << row;
       ++checked;
     }

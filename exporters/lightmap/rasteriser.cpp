@@ -1,5 +1,5 @@
-// The rasteriser: each object's faces laid over its lightmap's texels, every touched texel the box
-// filter of the solution's radiosity_at over it, then dilation of the empty texels.
+// The rasteriser: each object's faces laid over its lightmap's texels, every touched texel the
+// solution's radiosity_at at its centre, then dilation of the empty texels.
 #include "exporters/lightmap/rasteriser.h"
 
 #include <algorithm>
@@ -14,10 +14,6 @@
 
 namespace penumbra::lightmaps {
 namespace {
-
-// Texels are box-filtered over a regular grid of this many samples per side (exact at the texel
-// centre for the piecewise-linear reconstruction).
-constexpr int kSamplesPerSide = 3;
 
 struct TexelTriangle {
   int patch;
@@ -98,8 +94,10 @@ LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas
     }
   }
 
-  // Each sample of the texel's square is read where it lies on a triangle, or at the nearest
-  // point of the triangles that touch the texel when it lies outside them all.
+  // A texel is read at its centre where it lies on a triangle, or at the nearest point of the
+  // triangles that touch the texel when it lies outside them all. One gathered point a texel, as
+  // Cycles bakes: a box filter of nine cost nine times the shadow rays and changed smooth texels by
+  // under a percent.
   auto sample = [&](std::size_t texel, const Vec2& point) {
     const TexelTriangle* nearest = nullptr;
     Vec2 nearest_point{0.0};
@@ -139,13 +137,7 @@ LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas
       for (int x = 0; x < width; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * width + x;
         if (begin[i] == begin[i + 1]) continue;
-        Rgb sum{0.0};
-        for (int sy = 0; sy < kSamplesPerSide; ++sy) {
-          for (int sx = 0; sx < kSamplesPerSide; ++sx) {
-            sum += sample(i, Vec2(x + (sx + 0.5) / kSamplesPerSide, y + (sy + 0.5) / kSamplesPerSide));
-          }
-        }
-        result.texels[i] = sum / double(kSamplesPerSide * kSamplesPerSide);
+        result.texels[i] = sample(i, Vec2(x + 0.5, y + 0.5));
         result.covered[i] = 1;
       }
     }

@@ -1,4 +1,4 @@
-// Rasterising one object's lightmap: texels box-filtered from the solution's reconstruction, then
+// Rasterising one object's lightmap: texels read from the solution at their centres, then
 // the empty texels dilated so that bilinear lookups never pull in black.
 #pragma once
 
