@@ -1,6 +1,7 @@
 // The final gather against exact answers: M3's floor against the exact direct light (Lambert's
 // formula over the unoccluded part of the emitter, study/exact_reference, itself checked against
 // brute force), and M1/M2 against their closed-form form factors, at the defaults.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -82,6 +83,34 @@ TEST(FinalGather, M1AndM2AtTheDefaultsWithinHalfAPercentOfTheExactFormFactor) {
     while (scene.patches[patch].object != receiver) ++patch;
     EXPECT_NEAR(gathered_patch_mean(s, patch, 48) / 0.5, e.form_factor, 0.005 * e.form_factor);
   }
+}
+
+// A black box standing on a grey floor, a light above and beside it: floor points just outside the box's
+// face toward the light see all of it, though the floor's smallest elements there lie mostly under the
+// box, where every sample of their link to the light is blocked. The gather must still find the light.
+TEST(FinalGather, FloorJustBesideABoxStandingOnItSeesTheLight) {
+  Scene scene;
+  const int grey = scene.add_material(Material{"grey", Rgb(0.5), Rgb(0.0), 0});
+  const int black = scene.add_material(Material{"black", Rgb(0.0), Rgb(0.0), 0});
+  const int lamp = scene.add_material(Material{"lamp", Rgb(0.0), Rgb(1.0), 0});
+  const double face = 0.0155;  // the box's face toward the light, off the floor's dyadic split lines
+  scene.add_polygon({{-1, 0, -1}, {-1, 0, 1}, {1, 0, 1}, {1, 0, -1}}, grey, scene.add_object("floor"));
+  const int box = scene.add_object("box");
+  scene.add_polygon({{face, 0, -0.5}, {face, 0.3, -0.5}, {face, 0.3, 0.5}, {face, 0, 0.5}}, black, box);
+  scene.add_polygon({{-0.6, 0.3, -0.5}, {-0.6, 0.3, 0.5}, {face, 0.3, 0.5}, {face, 0.3, -0.5}}, black, box);
+  scene.add_polygon({{0.4, 1, -0.25}, {0.9, 1, -0.25}, {0.9, 1, 0.25}, {0.4, 1, 0.25}}, lamp, scene.add_object("light"));
+  scene.update_bounds();
+  const auto setup = exact_direct_setup(scene, object_index(scene, "floor"));
+  ASSERT_TRUE(setup && setup->exact_radiosity);
+  const Solution s = solve_scene(scene, SolverSettings{});
+  double worst = 0;
+  for (int k = 0; k <= 180; ++k) {
+    const Vec3 x(face + 1e-4, 0, -0.45 + 0.9 * k / 180.0);
+    const double exact = exact_direct_radiosity(*setup, x, Vec3(0, 1, 0), Rgb(0.5)).r;
+    ASSERT_GT(exact, 0);
+    worst = std::max(worst, std::abs(s.radiosity_at(0, x).r / exact - 1));
+  }
+  EXPECT_LT(worst, 0.01);
 }
 
 }  // namespace
