@@ -49,12 +49,12 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   std::vector<std::size_t> count(element_count + 1, 0);
   std::vector<Rgb> remainder(element_count, Rgb(0.0));
   std::vector<char> forward_gathered(solved_.links.size()), backward_gathered(solved_.links.size());
+  // Links from emitters that the samples saw no part of are traced as well (refinement keeps them).
+  const auto carries = [&](double form_factor, const Element& source) {
+    return form_factor > 0 || (solved_.visibility && is_emitter(source));
+  };
   for (std::size_t i = 0; i < solved_.links.size(); ++i) {
     const Link& l = solved_.links[i];
-    // Links from emitters that the samples saw no part of are traced as well (refinement keeps them).
-    const auto carries = [&](double form_factor, const Element& source) {
-      return form_factor > 0 || (solved_.visibility && is_emitter(source));
-    };
     forward_gathered[i] = carries(l.form_factor, *l.source) && gathers(*l.receiver, *l.source, l.variation);
     backward_gathered[i] = carries(l.reverse_form_factor, *l.receiver) && gathers(*l.source, *l.receiver, l.reverse_variation);
     if (forward_gathered[i]) ++count[l.receiver->index];
@@ -111,7 +111,7 @@ const Element& FinalGather::leaf_at(int patch, const Vec3& point) const {
 // V(x, s): the share of the unoccluded kernel from source element s that reaches x, from stratified
 // rays toward it; four times as many rays where the first ones disagree. Every point aims at the same
 // points of s, so V changes only where a ray crosses a silhouette: smooth shadows, no grain, and no
-// jump between neighbouring points or leaves.
+// jump between neighbouring points that link the same pieces of the emitter.
 double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element& element) const {
   const Patch& source = scene_.patches[element.patch];
   SampleRng rng(mix_seed(element.key, static_cast<std::uint64_t>(element.patch)));
