@@ -36,11 +36,13 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
     });
   const double threshold = settings.gather_eps * reflected_max;
   const auto is_emitter = [&](const Element& e) { return scene_.material_of(scene_.patches[e.patch]).is_emitter(); };
-  // Where rays are traced, links from emitters are always gathered: their samples may have missed a
-  // shadow that rays from the point find. Rays go toward the link's own piece of the emitter, which
-  // the refinement made small where the emitter is seen through an opening.
+  // Where rays are traced, links from emitters are always gathered, those that the samples saw no part
+  // of included (refinement keeps them): samples may miss a shadow, or light, that rays from the point
+  // find. Rays go toward the link's own piece of the emitter, which the refinement made small where
+  // the emitter is seen through an opening.
+  const auto traced_emitter = [&](const Element& source) { return solved_.visibility && is_emitter(source); };
   const auto gathers = [&](const Element& receiver, const Element& source, double variation) {
-    if (solved_.visibility && is_emitter(source)) return true;
+    if (traced_emitter(source)) return true;
     const double rho = max_channel(scene_.material_of(scene_.patches[receiver.patch]).reflectance);
     return rho * max_channel(solved_.radiosity[source.index]) * variation > threshold;
   };
@@ -49,9 +51,8 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   std::vector<std::size_t> count(element_count + 1, 0);
   std::vector<Rgb> remainder(element_count, Rgb(0.0));
   std::vector<char> forward_gathered(solved_.links.size()), backward_gathered(solved_.links.size());
-  // Links from emitters that the samples saw no part of are traced as well (refinement keeps them).
   const auto carries = [&](double form_factor, const Element& source) {
-    return form_factor > 0 || (solved_.visibility && is_emitter(source));
+    return form_factor > 0 || traced_emitter(source);
   };
   for (std::size_t i = 0; i < solved_.links.size(); ++i) {
     const Link& l = solved_.links[i];

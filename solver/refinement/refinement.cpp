@@ -427,11 +427,12 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
     if (v.forward_carries) forward = point_form_factor_samples(v.receiver_points, nr, s, v.visible_fraction).k_mean * s.area;
     if (v.backward_carries) backward = point_form_factor_samples(v.source_points, ns, r, v.visible_fraction).k_mean * r.area;
   }
-  // A link to an emitter whose samples all met a blocker carries nothing, but is kept where rays are
-  // traced: the final gather traces it from each point, and points beside a box standing on the
-  // receiver see the emitter that every sample missed.
+  // A link to an emitter whose samples all met a blocker carries nothing, but is kept for the final
+  // gather where it traces rays: points beside a box standing on the receiver see the emitter that
+  // every sample missed.
   const auto is_emitter = [&](const Element& e) { return scene_.material_of(scene_.patches[e.patch]).is_emitter(); };
-  const bool kept_for_gather = visibility_ && v.visible_fraction == 0 &&
+  const bool kept_for_gather = visibility_ && settings_.reconstruction == Reconstruction::gather &&
+                               v.visible_fraction == 0 &&
                                ((v.forward_carries && is_emitter(s)) || (v.backward_carries && is_emitter(r)));
   if (forward <= 0 && backward <= 0 && !kept_for_gather) return;
   count_link();
