@@ -18,7 +18,7 @@
 
 namespace penumbra {
 
-enum class Transport { lambert, mean, midpoint };
+enum class Transport { independent, mean, midpoint };
 enum class Reconstruction { gather, smooth };
 enum class LowerBound { sampled, zero };
 
@@ -34,7 +34,7 @@ struct SolverSettings {
   int max_iterations = 200000;
   std::size_t max_links = 0;
   std::size_t memory_budget_mb = 0;
-  Transport transport = Transport::mean;
+  Transport transport = Transport::independent;
   Reconstruction reconstruction = Reconstruction::gather;
   double gather_eps = 0.002;
   int gather_rays = 32;
@@ -51,7 +51,7 @@ inline const std::vector<ChoiceName<LowerBound>>& choice_names(LowerBound) {
   return names;
 }
 inline const std::vector<ChoiceName<Transport>>& choice_names(Transport) {
-  static const std::vector<ChoiceName<Transport>> names{{Transport::lambert, "lambert"}, {Transport::mean, "mean"}, {Transport::midpoint, "midpoint"}};
+  static const std::vector<ChoiceName<Transport>> names{{Transport::independent, "independent"}, {Transport::mean, "mean"}, {Transport::midpoint, "midpoint"}};
   return names;
 }
 inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstruction) {
@@ -97,9 +97,9 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
       {"memory-budget", &S::memory_budget_mb,
        "budget of the hierarchy's estimated memory in MiB (0 = none); when reached, the same as for --max-links"},
       {"transport", &S::transport,
-       "form factor a link carries: mean = the samples' kernel mean <k>·Aj, unbiased (default); lambert = Lambert's "
-       "exact point-to-polygon form factor averaged over the receiver's samples, times their visible fraction (no "
-       "sample can miss the kernel's peak; 2-3x the refinement time); midpoint = TEB's middle value "
+       "form factor a link carries: independent = the mean over a second, fresh draw of sample pairs and rays "
+       "(Lambert's point-to-polygon form factor where elements touch), free of the low bias of the samples that "
+       "accepted the link (default); mean = those samples' kernel mean <k>·Aj; midpoint = TEB's middle value "
        "(k_max+k_min)/2·Aj for teb/tebw, as in the seed's tables"},
       {"reconstruction", &S::reconstruction,
        "values at output points: gather = final gather at each texel, vertex and probe of the direct light from every "

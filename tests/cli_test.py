@@ -64,7 +64,7 @@ class CommandLine(unittest.TestCase):
 
     def test_bad_choice_names_the_choices(self):
         with tempfile.TemporaryDirectory() as d:
-            for option, choices in (("--transport", ["mean", "midpoint"]), ("--reconstruction", ["gather", "smooth"]),
+            for option, choices in (("--transport", ["independent", "mean", "midpoint"]), ("--reconstruction", ["gather", "smooth"]),
                                     ("--lower-bound", ["sampled", "zero"])):
                 r = run("bake", example("m1"), "-o", os.path.join(d, "o"), option, "sideways")
                 self.assertEqual(r.returncode, 2, option)

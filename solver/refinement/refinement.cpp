@@ -16,6 +16,7 @@ namespace {
 constexpr int kMaxDepth = 24;           // below this an element is ~1e-7 of its patch's side
 constexpr int kWeightPoints = 16;       // receiver points for the penumbra weight
 constexpr int kWeightRaysPerPoint = 16; // rays from each point to each emitter
+constexpr std::uint64_t kIndependentStream = 0x1DE9E;  // seeds the second draw of an accepted link
 
 bool in_front(const Patch& p, const Patch& of, double tolerance) {
   for (int i = 0; i < p.corner_count; ++i)
@@ -389,6 +390,55 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching) {
   return v;
 }
 
+// What an accepted link carries, from samples drawn afresh: the samples that decided to accept it are
+// the ones whose range happened to be small, and their mean is biased low (most of all where the kernel
+// is peaked, as between neighbours), while a second draw is not. Each ray joins a fresh receiver point
+// to a fresh source point; peaked pairs (touching, or too small to resolve) weigh each point by
+// Lambert's exact form factor to the other element, the others by the kernel.
+Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element& s, bool peaked) {
+  const int n = settings_.samples;
+  const Patch& pr = scene_.patches[r.patch];
+  const Patch& ps = scene_.patches[s.patch];
+  SampleRng rng(mix_seed(mix_seed(std::min(r.key, s.key), std::max(r.key, s.key)), kIndependentStream));
+  const auto ruv = stratified_unit_square(n, rng);
+  const auto suv = stratified_unit_square(n, rng);
+  Estimate e;
+  int seen = 0;
+  const auto r_polygon = peaked ? r.polygon() : std::vector<Vec3>{};
+  const auto s_polygon = peaked ? s.polygon() : std::vector<Vec3>{};
+  for (int start = 0; start < n; start += 16) {
+    const int count = std::min(16, n - start);
+    Vec3 x[16], y[16];
+    bool visible[16];
+    for (int i = 0; i < count; ++i) {
+      x[i] = r.point(ruv[start + i].first, ruv[start + i].second);
+      y[i] = s.point(suv[start + i].first, suv[start + i].second);
+      visible[i] = true;
+    }
+    if (visibility_) {
+      visibility_->visible(x, pr.normal, y, ps.normal, count, visible);
+      rays_ += count;
+    }
+    for (int i = 0; i < count; ++i) {
+      if (!visible[i]) continue;
+      ++seen;
+      if (peaked) {
+        // Lambert's formula sees a polygon from either side; the kernel is 0 behind it.
+        if (glm::dot(x[i] - s.corners[0], ps.normal) > 0) e.forward += point_to_polygon_form_factor(x[i], pr.normal, s_polygon);
+        if (glm::dot(y[i] - r.corners[0], pr.normal) > 0) e.backward += point_to_polygon_form_factor(y[i], ps.normal, r_polygon);
+      } else {
+        const double k = kernel(x[i], pr.normal, y[i], ps.normal);
+        e.forward += k * s.area;
+        e.backward += k * r.area;
+      }
+    }
+  }
+  e.forward /= n;
+  e.backward /= n;
+  e.visible_fraction = static_cast<double>(seen) / n;
+  return e;
+}
+
 void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch) {
   const Vec3& nr = scene_.patches[r.patch].normal;
   const Vec3& ns = scene_.patches[s.patch].normal;
@@ -420,10 +470,15 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   }
   double forward = v.forward_carries ? v.forward.form_factor : 0.0;
   double backward = v.backward_carries ? v.backward.form_factor : 0.0;
-  if (!touching && (settings_.transport == Transport::lambert || !resolved)) {
-    // Lambert's exact point-to-polygon form factor averaged over the samples, scaled by their visible
-    // fraction, as touching elements carry: no sample of the source can miss its kernel's peak. Too
-    // small to split and still unresolved, a link carries it whatever the transport.
+  double visible_fraction = v.visible_fraction;
+  if (settings_.transport == Transport::independent) {
+    const Estimate fresh = independent_estimate(r, s, touching || !resolved);
+    forward = v.forward_carries ? fresh.forward : 0.0;
+    backward = v.backward_carries ? fresh.backward : 0.0;
+    visible_fraction = 0.5 * (visible_fraction + fresh.visible_fraction);
+  } else if (!touching && !resolved) {
+    // Too small to split and still unresolved: Lambert's exact point-to-polygon form factor at the
+    // samples, scaled by their visible fraction, as touching elements carry (no sample can miss the peak).
     if (v.forward_carries) forward = point_form_factor_samples(v.receiver_points, nr, s, v.visible_fraction).k_mean * s.area;
     if (v.backward_carries) backward = point_form_factor_samples(v.source_points, ns, r, v.visible_fraction).k_mean * r.area;
   }
@@ -432,12 +487,11 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   // every sample missed.
   const auto is_emitter = [&](const Element& e) { return scene_.material_of(scene_.patches[e.patch]).is_emitter(); };
   const bool kept_for_gather = visibility_ && settings_.reconstruction == Reconstruction::gather &&
-                               v.visible_fraction == 0 &&
                                ((v.forward_carries && is_emitter(s)) || (v.backward_carries && is_emitter(r)));
   if (forward <= 0 && backward <= 0 && !kept_for_gather) return;
   count_link();
   out.push_back({&r, &s, std::clamp(forward, 0.0, 1.0), std::clamp(backward, 0.0, 1.0),
-                 static_cast<float>(v.visible_fraction), static_cast<float>(v.forward_variation),
+                 static_cast<float>(visible_fraction), static_cast<float>(v.forward_variation),
                  static_cast<float>(v.backward_variation)});
 }
 

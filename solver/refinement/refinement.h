@@ -22,7 +22,7 @@ struct Link {
   Element* source;
   double form_factor;          // F(receiver <- source), 0 where that direction carries no light
   double reverse_form_factor;  // F(source <- receiver), likewise
-  float visible_fraction;      // of the link's sample rays (1 where no rays are traced)
+  float visible_fraction;      // of the link's sample rays, both draws (1 where no rays are traced)
   // How much the form factor may vary over the receiver, (k_max - k_min) x source area, per direction:
   // the final gather evaluates a link at each point where this, in units of light, is large.
   float variation;
@@ -61,6 +61,11 @@ class Refiner {
   // may_touch: the parent pair touched (pairs under a pair that does not touch never do).
   void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch);
   Verdicts evaluate(Element& r, Element& s, bool touching);
+  struct Estimate {
+    double forward = 0, backward = 0;  // F(r <- s), F(s <- r)
+    double visible_fraction = 1;
+  };
+  Estimate independent_estimate(const Element& r, const Element& s, bool peaked);
   struct CentreView;
   CentreView view_from_centre(const Element& from, const Vec3& from_normal, const Element& to, const Vec3& to_normal,
                               const std::vector<Vec3>& to_points) const;

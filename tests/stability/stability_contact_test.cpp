@@ -30,23 +30,22 @@ bool leaf_inside_xz(const Leaf& leaf, double half_width) {
 }
 
 // M2 (floor Kd 0.5, wall Ke 1 sharing an edge): mean floor radiosity / Kd is the floor-to-wall form
-// factor, and it converges to the exact value as Feps shrinks, despite the singular shared edge.
+// factor, and it converges to the exact value as Feps shrinks, despite the singular shared edge: the
+// error stays under a bound that shrinks with Feps (links carry unbiased estimates, so the error is
+// sampling noise and need not fall at every step).
 TEST(Contact, M2FloorFormFactorConvergesAsEpsShrinks) {
   const Scene scene = load_obj(example("m2"));
   const int floor = object_named(scene, "floor");
-  double previous_error = 1;
-  for (const double eps : {0.02, 0.005, 0.001}) {
+  for (const auto& [eps, bound] : {std::pair{0.02, 0.005}, std::pair{0.005, 0.003}, std::pair{0.001, 0.001}}) {
     SolverSettings settings;
     settings.oracle = "ceb";
     settings.eps = eps;
     const Solution s = solve_scene(scene, settings);
     expect_finite_and_non_negative(s);
     const double form_factor = s.object_mean_radiosity(floor).r / 0.5;
-    const double error = std::abs(form_factor / kM2FormFactor - 1);
-    EXPECT_LT(error, previous_error) << "eps " << eps << ": F " << form_factor << " (exact " << kM2FormFactor << ")";
-    previous_error = error;
+    EXPECT_LT(std::abs(form_factor / kM2FormFactor - 1), bound)
+        << "eps " << eps << ": F " << form_factor << " (exact " << kM2FormFactor << ")";
   }
-  EXPECT_LT(previous_error, 0.01);
 }
 
 // The floor leaves wholly inside |x|, |z| < half_width must stay dark: below 1e-3 of the exact direct
