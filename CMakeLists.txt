@@ -49,25 +49,32 @@ file(GLOB PENUMBRA_STUDY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/s
 add_library(penumbra_study ${PENUMBRA_STUDY_SOURCES})
 target_link_libraries(penumbra_study PUBLIC penumbra_exporters)
 
+# batch/: many scenes from a manifest, each baked by a child process, resumable and sharded.
+file(GLOB PENUMBRA_BATCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/batch/*.cpp)
+add_library(penumbra_batch ${PENUMBRA_BATCH_SOURCES})
+target_link_libraries(penumbra_batch PUBLIC penumbra_study nlohmann_json::nlohmann_json)
+
 # plugin/: the penumbra command line and its progress protocol.
 file(GLOB PENUMBRA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/plugin/*.cpp)
 add_executable(penumbra ${PENUMBRA_CLI_SOURCES})
-target_link_libraries(penumbra PRIVATE penumbra_study CLI11::CLI11 TBB::tbb)
-# The installed penumbra finds the study's scripts relative to itself; the build tree's, in the sources.
+target_link_libraries(penumbra PRIVATE penumbra_batch CLI11::CLI11 TBB::tbb)
+# The installed penumbra finds its data (share/penumbra/study, blender_addon, batch) relative to
+# itself; the build tree's, in the sources.
 include(GNUInstallDirs)
-set(PENUMBRA_STUDY_INSTALL_DIR ${CMAKE_INSTALL_DATADIR}/penumbra/study)
-file(RELATIVE_PATH PENUMBRA_STUDY_SCRIPTS_FROM_BIN ${CMAKE_INSTALL_FULL_BINDIR}
-     ${CMAKE_INSTALL_PREFIX}/${PENUMBRA_STUDY_INSTALL_DIR})
+set(PENUMBRA_DATA_INSTALL_DIR ${CMAKE_INSTALL_DATADIR}/penumbra)
+file(RELATIVE_PATH PENUMBRA_DATA_FROM_BIN ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${PENUMBRA_DATA_INSTALL_DIR})
 target_compile_definitions(penumbra PRIVATE PENUMBRA_VERSION="${PROJECT_VERSION}"
-                           PENUMBRA_STUDY_SCRIPTS_FROM_BIN="${PENUMBRA_STUDY_SCRIPTS_FROM_BIN}"
+                           PENUMBRA_DATA_FROM_BIN="${PENUMBRA_DATA_FROM_BIN}"
                            PENUMBRA_BUILD_DIR="$<TARGET_FILE_DIR:penumbra>"
-                           PENUMBRA_SOURCE_STUDY_DIR="${CMAKE_CURRENT_SOURCE_DIR}/study")
+                           PENUMBRA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
-# `cmake --install BUILD --prefix P`: P/bin/penumbra, P/share/penumbra/study/*.py and, where the
-# sources have it, the Blender add-on in P/share/penumbra/blender_addon.
+# `cmake --install BUILD --prefix P`: P/bin/penumbra, P/share/penumbra/study/*.py, the batch's
+# Blender script in P/share/penumbra/batch and, where the sources have it, the Blender add-on in
+# P/share/penumbra/blender_addon.
 install(TARGETS penumbra RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 file(GLOB PENUMBRA_STUDY_SCRIPTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/study/*.py)
-install(FILES ${PENUMBRA_STUDY_SCRIPTS} DESTINATION ${PENUMBRA_STUDY_INSTALL_DIR})
+install(FILES ${PENUMBRA_STUDY_SCRIPTS} DESTINATION ${PENUMBRA_DATA_INSTALL_DIR}/study)
+install(FILES batch/blender_bake.py DESTINATION ${PENUMBRA_DATA_INSTALL_DIR}/batch)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/blender_addon)
   install(DIRECTORY blender_addon/ DESTINATION ${CMAKE_INSTALL_DATADIR}/penumbra/blender_addon
           PATTERN "__pycache__" EXCLUDE)

@@ -22,9 +22,11 @@ void setup_bake(CLI::App& app, BakeOptions& o) {
   bake->add_option("scene", o.scene, "OBJ scene (materials from its MTL: Kd reflectance, Ke emitted radiosity)")->required();
   bake->add_option("-o,--output", o.outdir, "Output directory (replaced as a whole when the bake succeeds)")->required();
   o.solver.add_to(*bake);
+  // FILE marks the options whose value is a file: a batch manifest resolves and fingerprints those.
   bake->add_option("--probe", o.probe,
                    "CSV x,y,z,nx,ny,nz: writes OUTDIR/probe.csv (x,y,z,r,g,b), one row per point in order, the radiosity "
-                   "of the surface it lies on, reconstructed as the lightmaps are");
+                   "of the surface it lies on, reconstructed as the lightmaps are")
+      ->type_name("FILE");
   bake->add_flag("--vertex-colors", o.vertex_colors, "also OUTDIR/mesh.gltf (one mesh per object, COLOR_0) beside mesh.ply");
   bake->add_flag("--lightmaps", o.lightmaps, "OUTDIR/lightmaps/<object>.exr and OUTDIR/<scene>_lightmapped.obj with their UVs");
   bake->add_option("--texel-density", o.lightmap.texel_density,
@@ -35,7 +37,8 @@ void setup_bake(CLI::App& app, BakeOptions& o) {
   bake->add_flag("--pov", o.pov, "OUTDIR/scene.pov + scene.inc for POV-Ray (lightmap mode with --lightmaps)");
   bake->add_option("--camera", o.camera,
                    "JSON with position, look_direction, up, vertical_fov_degrees (see examples/cornell/camera.json); "
-                   "without it, framed around the scene");
+                   "without it, framed around the scene")
+      ->type_name("FILE");
   bake->add_option("--exposure", o.exposure, "scale of exported display colours")->capture_default_str();
   add_progress_option(*bake, o.progress);
 }

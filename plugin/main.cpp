@@ -1,6 +1,7 @@
 // The penumbra command line. Exit codes (README.md, "Errors and exit codes"):
 //   0 success; 1 internal error; 2 bad command line or option value; 3 unreadable or malformed
-//   input; 4 nothing to bake; 5 an output could not be written; 130 interrupted (Ctrl-C).
+//   input; 4 nothing to bake; 5 an output could not be written; 6 `batch`: a scene failed (the
+//   others were baked; OUTPUT/summary.json says which and why); 130 interrupted (Ctrl-C).
 #include <cstdio>
 #include <exception>
 
@@ -8,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "plugin/bake_command.h"
+#include "plugin/batch_command.h"
 #include "plugin/progress_display.h"
 #include "plugin/study_command.h"
 #include "solver/errors.h"
@@ -29,6 +31,8 @@ int main(int argc, char** argv) {
   penumbra::setup_bake(app, bake);
   penumbra::StudyOptions study;
   penumbra::setup_study(app, study);
+  penumbra::BatchCommandOptions batch;
+  penumbra::setup_batch(app, batch);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -41,14 +45,17 @@ int main(int argc, char** argv) {
     return report(e.what(), 2);
   }
   penumbra::install_interrupt_handler();
-  const bool json = (app.got_subcommand("bake") ? bake.progress : study.progress) == "json";
+  const std::string& progress = app.got_subcommand("bake") ? bake.progress : app.got_subcommand("study") ? study.progress : batch.progress;
+  const bool json = progress == "json";
   const auto fail = [&](const std::string& message, int code) {
     if (json) std::fprintf(stderr, "{\"event\":\"error\",\"exit_code\":%d,\"message\":%s}\n", code,
                            nlohmann::json(message).dump().c_str());
     return json ? code : report(message, code);
   };
   try {
-    return app.got_subcommand("bake") ? penumbra::run_bake(bake) : penumbra::run_study(study);
+    if (app.got_subcommand("bake")) return penumbra::run_bake(bake);
+    if (app.got_subcommand("study")) return penumbra::run_study(study);
+    return penumbra::run_batch_command(batch);
   } catch (const penumbra::OptionError& e) {
     return fail(e.what(), 2);
   } catch (const penumbra::NothingToBake& e) {
@@ -58,7 +65,7 @@ int main(int argc, char** argv) {
   } catch (const penumbra::OutputError& e) {
     return fail(e.what(), 5);
   } catch (const penumbra::Interrupted& e) {
-    return fail("interrupted: nothing was written", 130);
+    return fail(e.what(), 130);
   } catch (const std::exception& e) {
     return fail(std::string("internal error: ") + e.what(), 1);
   }

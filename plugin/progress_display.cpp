@@ -37,14 +37,15 @@ ProgressStyle parse_progress_style(const std::string& name) {
   if (name == "bar") return ProgressStyle::bar;
   if (name == "plain") return ProgressStyle::plain;
   if (name == "json") return ProgressStyle::json;
+  if (name == "none") return ProgressStyle::none;
   if (name == "auto") return isatty(STDERR_FILENO) ? ProgressStyle::bar : ProgressStyle::plain;
-  throw OptionError(fmt::format("--progress '{}': choose auto, bar, plain or json", name));
+  throw OptionError(fmt::format("--progress '{}': choose auto, bar, plain, json or none", name));
 }
 
 void add_progress_option(CLI::App& command, std::string& style) {
   command.add_option("--progress", style,
-                     "progress on stderr: auto (bar on a terminal, plain lines otherwise), bar, plain, or json (lines for "
-                     "the Blender add-on)")
+                     "progress on stderr: auto (bar on a terminal, plain lines otherwise), bar, plain, json (lines for "
+                     "the Blender add-on) or none (warnings and errors only)")
       ->capture_default_str();
 }
 
@@ -62,6 +63,7 @@ void ProgressDisplay::end_bar_line() {
 void ProgressDisplay::update(const std::string& phase, double done, double total) {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto now = std::chrono::steady_clock::now();
+  if (style_ == ProgressStyle::none) return;
   const bool new_phase = phase != phase_;
   if (new_phase) {
     end_bar_line();
@@ -99,6 +101,8 @@ void ProgressDisplay::update(const std::string& phase, double done, double total
       bar_drawn_ = true;
       break;
     }
+    case ProgressStyle::none:
+      break;
   }
 }
 
@@ -112,6 +116,7 @@ void ProgressDisplay::warn(const std::string& message) {
 }
 
 void ProgressDisplay::note(const std::string& message) {
+  if (style_ == ProgressStyle::none) return;
   std::lock_guard<std::mutex> lock(mutex_);
   end_bar_line();
   if (style_ == ProgressStyle::json)
@@ -121,6 +126,7 @@ void ProgressDisplay::note(const std::string& message) {
 }
 
 void ProgressDisplay::done(const std::string& outdir, double seconds) {
+  if (style_ == ProgressStyle::none) return;
   std::lock_guard<std::mutex> lock(mutex_);
   end_bar_line();
   if (style_ == ProgressStyle::json)

@@ -8,6 +8,7 @@
 //     {"event":"warning","message":"..."}
 //     {"event":"done","outdir":"out","seconds":2.5}
 //     {"event":"error","message":"scene.obj:12: ...","exit_code":3}
+//   none  (--progress none): nothing but warnings; errors are reported as ever.
 // Ctrl-C sets the cancelled flag; the solver then stops at its next check and nothing is written.
 #pragma once
 
@@ -21,12 +22,12 @@
 
 namespace penumbra {
 
-enum class ProgressStyle { bar, plain, json };
+enum class ProgressStyle { bar, plain, json, none };
 
 // "auto" picks bar on a terminal and plain otherwise.
 ProgressStyle parse_progress_style(const std::string& name);
 
-// --progress, as bake and study take it.
+// --progress, as bake, study and batch take it.
 void add_progress_option(CLI::App& command, std::string& style);
 
 class ProgressDisplay : public ProgressObserver {

@@ -4,22 +4,13 @@
 #include <filesystem>
 #include <system_error>
 
+#include "plugin/data_directory.h"
 #include "plugin/output_stage.h"
 #include "plugin/progress_display.h"
 
 namespace penumbra {
 namespace fs = std::filesystem;
 namespace {
-
-// The study's scripts: installed beside the executable (P/bin/../share/penumbra/study), else, for
-// the executable of the build tree, the sources' study/.
-fs::path study_scripts_directory(const fs::path& executable) {
-  const fs::path installed = (executable.parent_path() / PENUMBRA_STUDY_SCRIPTS_FROM_BIN).lexically_normal();
-  std::error_code ignored;
-  if (!fs::exists(installed) && fs::equivalent(executable.parent_path(), PENUMBRA_BUILD_DIR, ignored))
-    return PENUMBRA_SOURCE_STUDY_DIR;
-  return installed;
-}
 
 class StudyDisplay : public StudyObserver {
  public:
@@ -66,8 +57,8 @@ int run_study(const StudyOptions& o) {
   ProgressDisplay display(parse_progress_style(o.progress));
   StudySettings settings = o.study;
   settings.bake = o.bake.settings();
-  const fs::path executable = fs::read_symlink("/proc/self/exe");
-  const Study study(settings, StudyTools{executable, study_scripts_directory(executable)});
+  const fs::path executable = own_executable();
+  const Study study(settings, StudyTools{executable, data_directory(executable, "study")});
   OutputStage stage(o.outdir);
   StudyDisplay progress(display);
   study.run(stage.dir(), progress);

@@ -46,10 +46,10 @@ class OutputError : public Error {
   using Error::Error;
 };
 
-// The user interrupted the run (Ctrl-C); nothing was written.
+// The user interrupted the run (Ctrl-C); the message says what was kept (for a bake, nothing).
 class Interrupted : public Error {
  public:
-  Interrupted() : Error("interrupted") {}
+  explicit Interrupted(const std::string& what = "interrupted: nothing was written") : Error(what) {}
 };
 
 // A numerical invariant failed (a NaN or Inf would have left the solver): a bug, never bad input.

@@ -7,7 +7,7 @@ file(GLOB_RECURSE PENUMBRA_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE
 foreach(test_source ${PENUMBRA_TEST_SOURCES})
   get_filename_component(test_name ${test_source} NAME_WE)
   add_executable(${test_name} ${test_source})
-  target_link_libraries(${test_name} PRIVATE penumbra_study GTest::gtest_main OpenImageIO::OpenImageIO)
+  target_link_libraries(${test_name} PRIVATE penumbra_batch GTest::gtest_main OpenImageIO::OpenImageIO)
   target_compile_definitions(${test_name} PRIVATE
     PENUMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     PENUMBRA_CLI="$<TARGET_FILE:penumbra>")

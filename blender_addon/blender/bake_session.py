@@ -42,7 +42,9 @@ def requested_side(obj, settings, surface):
 
 
 class BakeSession:
-    def __init__(self, context):
+    def __init__(self, context, output_directory=None):
+        """OUTPUT_DIRECTORY: where penumbra writes its results (a batch's OUTPUT/NAME); by default a
+        folder beside the .blend, named after the scene."""
         settings = context.scene.penumbra
         self.scene_name = context.scene.name
         executable = penumbra_process.find_executable(preferences(context).penumbra_executable,
@@ -57,7 +59,8 @@ class BakeSession:
         self.on_adaptive_mesh = settings.vertex_color_destination == "ADAPTIVE"
         self.pack_images = settings.image_storage == "PACK" or not bpy.data.filepath
         self.image_directory = results_directory(context.scene)
-        self.output_directory = os.path.join(self.image_directory, bpy.path.clean_name(self.scene_name))
+        self.output_directory = output_directory or os.path.join(self.image_directory,
+                                                                 bpy.path.clean_name(self.scene_name))
         self.found = notices.Notices()
         self.messages = []
         self.cancel_requested = False

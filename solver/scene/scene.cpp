@@ -356,6 +356,11 @@ std::string read_file(const std::filesystem::path& path, const std::string& name
   return text.str();
 }
 
+// Where load_obj looks for a library an OBJ's `mtllib` names: beside the OBJ.
+std::filesystem::path library_path(const std::filesystem::path& obj, const std::string& name) {
+  return obj.parent_path() / name;
+}
+
 // Indexes the OBJ text, checks its numbers and fills scene.positions and scene.objects.
 ObjIndex index_obj(const std::string& text, const std::string& stem, Scene& scene) {
   ObjIndex index;
@@ -488,7 +493,7 @@ Scene load_obj(const std::filesystem::path& path) {
     scene.warnings.push_back(located(scene.path, line, why + ": " + consequence));
   };
   for (const NamedLine& library : index.mtllib) {
-    const std::filesystem::path mtl_path = path.parent_path() / library.name;
+    const std::filesystem::path mtl_path = library_path(path, library.name);
     std::error_code error;
     if (!std::filesystem::is_regular_file(mtl_path, error)) {
       warn_of_default(library.line, fmt::format("material library '{}' was not found", library.name),
@@ -598,6 +603,16 @@ Scene load_obj(const std::filesystem::path& path) {
   if (!scene.has_emitter())
     throw NothingToBake(scene.path, 0, "no emitter (no material with Ke > 0): nothing to bake");
   return scene;
+}
+
+std::vector<std::filesystem::path> material_libraries(const std::filesystem::path& obj) {
+  std::vector<std::filesystem::path> libraries;
+  for_each_line(read_file(obj, obj.string(), 0), [&](int, std::size_t, std::string_view content) {
+    const std::vector<std::string_view> words = split_words(content);
+    if (words.empty() || words[0] != "mtllib") return;
+    for (std::size_t i = 1; i < words.size(); ++i) libraries.push_back(library_path(obj, std::string(words[i])));
+  });
+  return libraries;
 }
 
 }  // namespace penumbra

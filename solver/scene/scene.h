@@ -71,4 +71,8 @@ struct Scene {
 // the default material (grey 0.5, no emission) and a warning.
 Scene load_obj(const std::filesystem::path& path);
 
+// The MTL files an OBJ's `mtllib` lines name, where load_obj looks for them (beside the OBJ), in order;
+// throws InputError if the OBJ cannot be read.
+std::vector<std::filesystem::path> material_libraries(const std::filesystem::path& obj);
+
 }  // namespace penumbra
