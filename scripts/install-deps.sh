@@ -7,7 +7,7 @@ packages=(
   libtinyobjloader-dev libglm-dev libtbb-dev libcli11-dev nlohmann-json3-dev libfmt-dev
   libgtest-dev libtinygltf-dev
   python3 python3-numpy python3-matplotlib python3-openimageio
-  povray blender xvfb xauth
+  povray blender xvfb xauth parallel
 )
 missing=()
 for p in "${packages[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
