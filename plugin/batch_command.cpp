@@ -46,8 +46,10 @@ class BatchDisplay : public BatchObserver {
   void finished(const SceneResult& result, std::size_t done, std::size_t total) override {
     if (result.status == "failed")
       display_.warn(fmt::format("{}: failed: {}", result.scene.name, result.message));
+    else if (result.status == "skipped")
+      display_.note(fmt::format("{}: skipped (up to date)", result.scene.name));
     else
-      display_.note(fmt::format("{}: {} ({:.1f}s)", result.scene.name, result.status, result.seconds));
+      display_.note(fmt::format("{}: baked in {:.1f}s", result.scene.name, result.seconds));
     display_.update("batch", static_cast<double>(done), static_cast<double>(total));
   }
   bool cancelled() const override { return display_.cancelled(); }

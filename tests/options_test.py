@@ -1,6 +1,6 @@
-"""Each option is defined once: README.md's option tables must say what `penumbra bake --help` and
-`penumbra study --help` say (names, defaults, meanings), and stats.json's "settings" must hold every
-solver setting of the run under its option's name."""
+"""Each option is defined once: README.md's option tables must say what `penumbra bake --help`,
+`penumbra study --help` and `penumbra batch --help` say (names, defaults, meanings), and stats.json's
+"settings" must hold every solver setting of the run under its option's name."""
 import json
 import os
 import re
@@ -74,8 +74,9 @@ def same_default(readme, shown):
 class Options(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.help = {"bake": help_options("bake"), "study": help_options("study")}
-        cls.readme = {"bake": readme_table("build/penumbra bake "), "study": readme_table("build/penumbra study ")}
+        commands = ["bake", "study", "batch"]
+        cls.help = {command: help_options(command) for command in commands}
+        cls.readme = {command: readme_table(f"build/penumbra {command} ") for command in commands}
 
     def check_table(self, command):
         shown, documented = self.help[command], self.readme[command]
@@ -100,6 +101,9 @@ class Options(unittest.TestCase):
 
     def test_study_table_is_the_help(self):
         self.check_table("study")
+
+    def test_batch_table_is_the_help(self):
+        self.check_table("batch")
 
     def test_stats_record_every_solver_setting(self):
         given = {"--oracle": "ceb", "--eps": "0.05", "--transport": "midpoint", "--reconstruction": "smooth",
