@@ -33,7 +33,7 @@ std::vector<std::string> bake_command(const ManifestScene& scene, const fs::path
   Json settings = scene.settings;
   if (!settings.contains("threads") && threads > 0) settings["threads"] = threads;
   if (scene.kind == SceneKind::blend)
-    return {tools.blender.string(), "-b", "--factory-startup", "-noaudio", scene.scene.string(), "--python",
+    return {tools.blender.string(), "-b", "--factory-startup", "-noaudio", "--python-exit-code", "1", scene.scene.string(), "--python",
             tools.blender_script.string(), "--", "--addon", tools.addon.string(), "--penumbra", tools.penumbra.string(),
             "--output", outdir.string(), "--baked", baked_blend(scene).string(), "--settings", settings.dump()};
   std::vector<std::string> argv{tools.penumbra.string(), "bake", scene.scene.string(), "-o", outdir.string(), "--progress", "json"};
@@ -135,6 +135,11 @@ class SceneBake {
     result.status = process.exit_code == 0 ? "baked" : "failed";
     if (process.exit_code != 0) {
       result.message = failure_message(output_ / result.log, process.exit_code);
+      return result;
+    }
+    if (scene_.kind == SceneKind::blend && !fs::exists(baked_blend(scene_))) {
+      result.status = "failed";
+      result.message = fmt::format("Blender wrote no {}: {}", baked_blend(scene_).filename().string(), last_line(output_ / result.log));
       return result;
     }
     result.outputs = files_under(outdir_, output_);

@@ -15,6 +15,9 @@ import tempfile
 import time
 import unittest
 
+sys.path.insert(0, os.path.dirname(__file__))
+from blend_scene import blend_from_example  # noqa: E402
+
 CLI = os.environ["PENUMBRA_CLI"]
 SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 EXAMPLES = os.path.join(SOURCE, "examples")
@@ -228,19 +231,12 @@ class Batch(unittest.TestCase):
 
     def test_a_blend_is_baked_beside_the_original(self):
         folder = os.path.join(self.folder, "blend")
-        shutil.copytree(os.path.join(EXAMPLES, "box_on_floor"), folder)
-        original = os.path.join(folder, "box.blend")
-        make = subprocess.run(["blender", "-b", "--factory-startup", "-noaudio", "--python-expr",
-                               "import bpy; bpy.ops.wm.read_factory_settings(use_empty=True); "
-                               f"bpy.ops.wm.obj_import(filepath={os.path.join(folder, 'box_on_floor.obj')!r}); "
-                               f"bpy.ops.wm.save_as_mainfile(filepath={original!r})"],
-                              capture_output=True, text=True, timeout=120)
-        self.assertEqual(make.returncode, 0, make.stdout + make.stderr)
+        original = blend_from_example(EXAMPLES, "box_on_floor", folder)
         with open(original, "rb") as f:
             original_bytes = f.read()
         manifest = write_manifest(self.folder, "blend.json", {
             "output": "blend_out", "defaults": {"eps": 0.05},
-            "scenes": [{"name": "box_blend", "scene": "blend/box.blend", "settings": {"vertex_colors": True}}]})
+            "scenes": [{"name": "box_blend", "scene": "blend/box_on_floor.blend", "settings": {"vertex_colors": True}}]})
         run = batch(manifest)
         self.assertEqual(run.returncode, 0, run.stderr)
         baked = os.path.join(folder, "box_blend.baked.blend")

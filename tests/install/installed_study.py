@@ -1,6 +1,8 @@
 """`cmake --install BUILD --prefix P` puts penumbra in P/bin, the study's scripts in
-P/share/penumbra/study and the Blender add-on in P/share/penumbra/blender_addon; the installed
-penumbra finds its scripts there, relative to itself, never in the sources."""
+P/share/penumbra/study, the batch's Blender script in P/share/penumbra/batch and the Blender add-on
+in P/share/penumbra/blender_addon; the installed penumbra finds its scripts there, relative to
+itself, never in the sources."""
+import json
 import os
 import shutil
 import subprocess
@@ -12,6 +14,8 @@ CMAKE = os.environ["PENUMBRA_CMAKE"]
 BUILD = os.environ["PENUMBRA_BUILD_DIR"]
 SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 M3 = os.path.join(SOURCE, "examples", "m3", "m3.obj")
+sys.path.insert(0, os.path.join(SOURCE, "tests", "batch"))
+from blend_scene import blend_from_example  # noqa: E402
 
 
 def files_under(folder):
@@ -43,6 +47,26 @@ class Installed(unittest.TestCase):
         addon = os.path.join(SOURCE, "blender_addon")
         if os.path.isdir(addon):  # installed when it existed at configure time: reconfigure if this fails
             self.assertEqual(files_under(os.path.join(self.prefix, "share", "penumbra", "blender_addon")), files_under(addon))
+        self.assertEqual(os.listdir(os.path.join(self.prefix, "share", "penumbra", "batch")), ["blender_bake.py"])
+
+    def test_installed_batch_bakes_a_blend_with_the_installed_addon(self):
+        blend_from_example(os.path.join(SOURCE, "examples"), "m3", os.path.join(self.tmp.name, "blend"))
+        manifest = os.path.join(self.tmp.name, "blend.json")
+        with open(manifest, "w") as f:
+            json.dump({"output": "blend_out", "defaults": {"eps": 0.1}, "scenes": [{"name": "m3", "scene": "blend/m3.blend"}]}, f)
+        r = subprocess.run([os.path.join(self.prefix, "bin", "penumbra"), "batch", manifest, "--progress", "plain"],
+                           capture_output=True, text=True, timeout=600)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertTrue(os.path.isfile(os.path.join(self.tmp.name, "blend", "m3.baked.blend")))
+        broken = os.path.join(self.tmp.name, "broken_batch")
+        shutil.copytree(self.prefix, broken, symlinks=True)
+        script = os.path.join(broken, "share", "penumbra", "batch", "blender_bake.py")
+        os.remove(script)
+        r = subprocess.run([os.path.join(broken, "bin", "penumbra"), "batch", manifest, "--force", "--progress", "plain"],
+                           capture_output=True, text=True, timeout=600)
+        self.assertEqual(r.returncode, 6, "the scene fails: the installed penumbra looks for its script nowhere else")
+        with open(os.path.join(self.tmp.name, "blend_out", "summary.json")) as f:
+            self.assertIn(script, json.load(f)["scenes"][0]["message"])
 
     def test_installed_study_finds_its_scripts(self):
         out = os.path.join(self.tmp.name, "study")
