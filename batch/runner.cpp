@@ -163,14 +163,15 @@ class SceneBake {
   std::unique_ptr<ChildProcess> child_;
 };
 
-// Asks every child to stop, then kills those still running after the grace period.
-void stop_all(std::vector<std::unique_ptr<SceneBake>>& running) {
-  for (auto& bake : running) bake->child().interrupt();
+// Asks every running child to stop, then kills those still running after the grace period.
+void stop_all(const std::vector<std::unique_ptr<SceneBake>>& bakes, const std::vector<std::size_t>& running) {
+  for (const std::size_t k : running) bakes[k]->child().interrupt();
   const auto deadline = std::chrono::steady_clock::now() + grace_after_interrupt;
-  for (auto& bake : running) {
-    while (!bake->child().poll() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(poll_interval);
-    bake->child().interrupt(true);
-    bake->child().wait();
+  for (const std::size_t k : running) {
+    ChildProcess& child = bakes[k]->child();
+    while (!child.poll() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(poll_interval);
+    child.interrupt(true);
+    child.wait();
   }
 }
 
@@ -211,9 +212,7 @@ std::vector<SceneResult> run_batch(const Manifest& manifest, const std::vector<M
   std::size_t next = 0;
   while (next < waiting.size() || !running.empty()) {
     if (observer.cancelled()) {
-      std::vector<std::unique_ptr<SceneBake>> stopping;
-      for (std::size_t k : running) stopping.push_back(std::move(bakes[k]));
-      stop_all(stopping);
+      stop_all(bakes, running);
       throw Interrupted("interrupted: the bakes under way were stopped and wrote nothing; scenes baked before keep their results and stamps");
     }
     while (running.size() < static_cast<std::size_t>(options.jobs) && next < waiting.size()) {
