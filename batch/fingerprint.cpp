@@ -30,7 +30,8 @@ std::string file_digest(const fs::path& file) {
 Fingerprint scene_fingerprint(const ManifestScene& scene, const fs::path& manifest_folder, const std::string& penumbra_version) {
   // Each input is hashed under its role, not its path: where a file lies does not change the bake.
   std::vector<std::pair<std::string, fs::path>> inputs{{"scene", scene.scene}};
-  if (scene.kind == SceneKind::obj)
+  std::error_code ignored;  // a missing OBJ has no libraries: its bake fails and says so
+  if (scene.kind == SceneKind::obj && fs::is_regular_file(scene.scene, ignored))
     for (const fs::path& library : material_libraries(scene.scene)) inputs.emplace_back("mtllib " + library.filename().string(), library);
   nlohmann::json settings = scene.settings;
   settings.erase("threads");

@@ -113,6 +113,8 @@ class ManifestReader {
     });
     if (!plain || scene.name[0] == '.')
       fail(fmt::format("{}: name '{}' is a folder name: letters, digits, '_', '-' and '.', not first", where, scene.name));
+    if (scene.name.rfind("summary.", 0) == 0)
+      fail(fmt::format("{}: name '{}' would stand where the summaries go: choose another", where, scene.name));
     const std::string scene_where = fmt::format("scene '{}'", scene.name);
     scene.written = text_at(entry, "scene", scene_where);
     scene.scene = resolved(scene.written);

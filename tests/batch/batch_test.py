@@ -179,11 +179,14 @@ class Batch(unittest.TestCase):
         own = subprocess.run([CLI, "bake", broken, "-o", os.path.join(self.folder, "alone")], capture_output=True, text=True)
         manifest = write_manifest(self.folder, "broken.json", {
             "output": "broken_out", "defaults": {"eps": 0.05},
-            "scenes": [{"name": "broken", "scene": "scenes/m1/broken.obj"}, {"name": "m2", "scene": "scenes/m2/m2.obj"}]})
+            "scenes": [{"name": "broken", "scene": "scenes/m1/broken.obj"}, {"name": "m2", "scene": "scenes/m2/m2.obj"},
+                       {"name": "missing", "scene": "scenes/none.obj"}]})
         run = batch(manifest)
         self.assertEqual(run.returncode, 6, run.stderr)
         result = summary(os.path.join(self.folder, "broken_out"))
-        failed, baked = result["scenes"]
+        failed, baked, missing = result["scenes"]
+        self.assertEqual((missing["status"], missing["exit_code"]), ("failed", 3))
+        self.assertIn("none.obj: no such file", missing["message"])
         self.assertEqual((failed["status"], failed["exit_code"], baked["status"]), ("failed", 3, "baked"))
         self.assertIn(f"broken.obj:{line}: vertex coordinate 'oops'", failed["message"])
         self.assertTrue(own.stderr.strip().endswith(failed["message"]), "the message penumbra bake gives")

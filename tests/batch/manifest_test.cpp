@@ -110,6 +110,8 @@ TEST_F(ManifestFile, RejectionsNameTheFileTheSceneAndTheKey) {
                 .find("two scenes are named 'a'"),
             std::string::npos);
   EXPECT_NE(error_of(R"({"output": "o", "scenes": [{"name": "../a", "scene": "a.obj"}]})").find("is a folder name"), std::string::npos);
+  EXPECT_NE(error_of(R"({"output": "o", "scenes": [{"name": "summary.json", "scene": "a.obj"}]})").find("where the summaries go"),
+            std::string::npos);
   EXPECT_NE(error_of(R"({"output": "o", "scenes": [{"name": "a", "scene": "a.fbx"}]})").find("neither .obj nor .blend"), std::string::npos);
   EXPECT_NE(error_of(R"({"outputs": "o", "scenes": []})").find("unknown key 'outputs'"), std::string::npos);
 }
