@@ -158,7 +158,7 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
   for (const Element* e = &leaf; e; e = e->parent) {
     for (std::size_t i = gathered_begin_[e->index]; i < gathered_begin_[e->index + 1]; ++i) {
       const GatheredSource& g = gathered_[i];
-      const double f = point_to_polygon_form_factor(point, p.normal, g.source->polygon());
+      const double f = point_to_polygon_form_factor(point, p.normal, g.source->corners, g.source->corner_count);
       if (f <= 0) continue;
       // Rays only where the link may be occluded: toward emitters always, elsewhere where its samples saw a blocker.
       const bool trace = solved_.visibility && (g.emitter || g.visible_fraction < 1);

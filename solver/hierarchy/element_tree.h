@@ -32,7 +32,6 @@ struct Element {
 
   bool is_leaf() const { return !children[0]; }
   Vec3 point(double u, double v) const { return polygon_point(corners, corner_count, u, v); }
-  std::vector<Vec3> polygon() const { return {corners.begin(), corners.begin() + corner_count}; }
   // Creates the four children once; safe to call from many threads.
   void split();
 

@@ -3,6 +3,7 @@
 #include "solver/math/geometry.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace penumbra {
@@ -11,25 +12,45 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-double polygon_extent(const std::vector<Vec3>& polygon) {
-  Vec3 lo = polygon[0], hi = polygon[0];
-  for (const Vec3& p : polygon) {
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
+struct PolygonView {
+  const Vec3* points;
+  std::size_t count;
+};
+
+// A triangle or quad clipped by one plane has at most five corners: no allocation on the hot paths.
+struct SmallPolygon {
+  std::array<Vec3, 8> points{};
+  std::size_t count = 0;
+  void push_back(const Vec3& p) { points[count++] = p; }
+  std::size_t size() const { return count; }
+  const Vec3& operator[](std::size_t i) const { return points[i]; }
+};
+
+double polygon_extent(PolygonView polygon) {
+  Vec3 lo = polygon.points[0], hi = polygon.points[0];
+  for (std::size_t i = 0; i < polygon.count; ++i) {
+    lo = glm::min(lo, polygon.points[i]);
+    hi = glm::max(hi, polygon.points[i]);
   }
   return glm::length(hi - lo);
 }
 
-}  // namespace
+// Newell's vector about the mean corner, as doubled_vector_area computes it.
+Vec3 doubled_area_vector(PolygonView polygon) {
+  Vec3 centre(0.0);
+  for (std::size_t i = 0; i < polygon.count; ++i) centre += polygon.points[i];
+  centre /= static_cast<double>(polygon.count);
+  Vec3 sum(0.0);
+  for (std::size_t i = 0; i < polygon.count; ++i)
+    sum += glm::cross(polygon.points[i] - centre, polygon.points[(i + 1) % polygon.count] - centre);
+  return sum;
+}
 
-std::vector<Vec3> clip_polygon_to_half_space(const std::vector<Vec3>& polygon, const Vec3& origin,
-                                             const Vec3& normal) {
-  std::vector<Vec3> clipped;
-  const std::size_t count = polygon.size();
-  clipped.reserve(count + 2);
-  for (std::size_t i = 0; i < count; ++i) {
-    const Vec3& current = polygon[i];
-    const Vec3& next = polygon[(i + 1) % count];
+template <class Buffer>
+void clip_into(PolygonView polygon, const Vec3& origin, const Vec3& normal, Buffer& clipped) {
+  for (std::size_t i = 0; i < polygon.count; ++i) {
+    const Vec3& current = polygon.points[i];
+    const Vec3& next = polygon.points[(i + 1) % polygon.count];
     const double d_current = glm::dot(current - origin, normal);
     const double d_next = glm::dot(next - origin, normal);
     if (d_current >= 0) clipped.push_back(current);
@@ -39,6 +60,44 @@ std::vector<Vec3> clip_polygon_to_half_space(const std::vector<Vec3>& polygon, c
       clipped.push_back(current + t * (next - current));
     }
   }
+}
+
+template <class Buffer>
+double contour_form_factor(const Vec3& x, const Vec3& n, PolygonView polygon, Buffer& visible) {
+  if (polygon.count < 3) return 0.0;
+  const Vec3 area_vector = doubled_area_vector(polygon);
+  const double area_vector_length = glm::length(area_vector);
+  if (area_vector_length == 0) return 0.0;
+  // A point in the polygon's plane sees it edge-on (this includes points on its edges); the
+  // tolerance is a few roundings of the height, above which the contour formula stays accurate.
+  const double extent = polygon_extent(polygon);
+  const double height = glm::dot(x - polygon.points[0], area_vector / area_vector_length);
+  if (std::abs(height) <= 1e-14 * extent) return 0.0;
+
+  clip_into(polygon, x, n, visible);
+  if (visible.size() < 3) return 0.0;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < visible.size(); ++i) {
+    const Vec3 r_i = visible[i] - x;
+    const Vec3 r_next = visible[(i + 1) % visible.size()] - x;
+    const Vec3 normal_of_edge_plane = glm::cross(r_i, r_next);
+    const double sine_term = glm::length(normal_of_edge_plane);
+    // x on the edge's line outside the edge (angle 0) adds nothing; x off the polygon's plane
+    // cannot lie on the edge itself.
+    if (sine_term == 0) continue;
+    const double angle = std::atan2(sine_term, glm::dot(r_i, r_next));
+    sum += angle * glm::dot(n, normal_of_edge_plane) / sine_term;
+  }
+  return std::clamp(std::abs(sum) / (2.0 * kPi), 0.0, 1.0);
+}
+
+}  // namespace
+
+std::vector<Vec3> clip_polygon_to_half_space(const std::vector<Vec3>& polygon, const Vec3& origin,
+                                             const Vec3& normal) {
+  std::vector<Vec3> clipped;
+  clipped.reserve(polygon.size() + 2);
+  clip_into({polygon.data(), polygon.size()}, origin, normal, clipped);
   return clipped;
 }
 
@@ -59,31 +118,14 @@ std::vector<Vec3> intersect_convex_polygons(const std::vector<Vec3>& a, const st
 }
 
 double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::vector<Vec3>& polygon) {
-  if (polygon.size() < 3) return 0.0;
-  const Vec3 area_vector = doubled_vector_area(polygon);
-  const double area_vector_length = glm::length(area_vector);
-  if (area_vector_length == 0) return 0.0;
-  // A point in the polygon's plane sees it edge-on (this includes points on its edges); the
-  // tolerance is a few roundings of the height, above which the contour formula stays accurate.
-  const double extent = polygon_extent(polygon);
-  const double height = glm::dot(x - polygon[0], area_vector / area_vector_length);
-  if (std::abs(height) <= 1e-14 * extent) return 0.0;
+  std::vector<Vec3> visible;
+  visible.reserve(polygon.size() + 2);
+  return contour_form_factor(x, n, {polygon.data(), polygon.size()}, visible);
+}
 
-  const std::vector<Vec3> visible = clip_polygon_to_half_space(polygon, x, n);
-  if (visible.size() < 3) return 0.0;
-  double sum = 0.0;
-  for (std::size_t i = 0; i < visible.size(); ++i) {
-    const Vec3 r_i = visible[i] - x;
-    const Vec3 r_next = visible[(i + 1) % visible.size()] - x;
-    const Vec3 normal_of_edge_plane = glm::cross(r_i, r_next);
-    const double sine_term = glm::length(normal_of_edge_plane);
-    // x on the edge's line outside the edge (angle 0) adds nothing; x off the polygon's plane
-    // cannot lie on the edge itself.
-    if (sine_term == 0) continue;
-    const double angle = std::atan2(sine_term, glm::dot(r_i, r_next));
-    sum += angle * glm::dot(n, normal_of_edge_plane) / sine_term;
-  }
-  return std::clamp(std::abs(sum) / (2.0 * kPi), 0.0, 1.0);
+double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec3, 4>& corners, int corner_count) {
+  SmallPolygon visible;
+  return contour_form_factor(x, n, {corners.data(), static_cast<std::size_t>(corner_count)}, visible);
 }
 
 double parallel_rectangles_form_factor(double a, double b, double c) {

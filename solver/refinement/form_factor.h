@@ -2,6 +2,7 @@
 // and the bounded estimate used where the kernel is singular (elements that touch).
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "solver/scene/scene.h"
@@ -12,6 +13,8 @@ namespace penumbra {
 // normal n to the polygon (any winding, convex or not, planar). The polygon is first clipped to the
 // half-space in front of x's tangent plane; a point in the polygon's plane gives 0. Result in [0, 1].
 double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::vector<Vec3>& polygon);
+// The same for a triangle or convex quad (an element's corners), without allocating.
+double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec3, 4>& corners, int corner_count);
 
 // Clips a convex or concave polygon to the half-space {p : dot(p - origin, normal) >= 0}
 // (Sutherland-Hodgman). May return fewer than 3 points.

@@ -1,6 +1,7 @@
 #include "solver/refinement/refinement.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <tbb/parallel_for.h>
@@ -17,6 +18,7 @@ constexpr int kMaxDepth = 24;           // below this an element is ~1e-7 of its
 constexpr int kWeightPoints = 16;       // receiver points for the penumbra weight
 constexpr int kWeightRaysPerPoint = 16; // rays from each point to each emitter
 constexpr std::uint64_t kIndependentStream = 0x1DE9E;  // seeds the second draw of an accepted link
+constexpr int kParallelDepth = 6;       // element pairs above this summed depth split into parallel tasks
 
 bool in_front(const Patch& p, const Patch& of, double tolerance) {
   for (int i = 0; i < p.corner_count; ++i)
@@ -73,9 +75,8 @@ KernelBounds point_form_factor_samples(const std::vector<Vec3>& points, const Ve
                                        double visible_fraction) {
   KernelBounds k;
   k.k_min = HUGE_VAL;
-  const auto polygon = other.polygon();
   for (const Vec3& x : points) {
-    const double value = visible_fraction * point_to_polygon_form_factor(x, normal, polygon) / other.area;
+    const double value = visible_fraction * point_to_polygon_form_factor(x, normal, other.corners, other.corner_count) / other.area;
     k.k_max = std::max(k.k_max, value);
     k.k_min = std::min(k.k_min, value);
     k.k_mean += value / static_cast<double>(points.size());
@@ -280,7 +281,7 @@ Refiner::CentreView Refiner::view_from_centre(const Element& from, const Vec3& f
 
 double Refiner::unsampled_kernel_range(const CentreView& view, const Vec3& from_normal, const Element& to) const {
   if (!view.in_front) return 0.0;
-  const double exact_mean = point_to_polygon_form_factor(view.centre, from_normal, to.polygon()) / to.area;
+  const double exact_mean = point_to_polygon_form_factor(view.centre, from_normal, to.corners, to.corner_count) / to.area;
   return std::abs(exact_mean - view.sampled_mean);
 }
 
@@ -404,8 +405,6 @@ Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element&
   const auto suv = stratified_unit_square(n, rng);
   Estimate e;
   int seen = 0;
-  const auto r_polygon = peaked ? r.polygon() : std::vector<Vec3>{};
-  const auto s_polygon = peaked ? s.polygon() : std::vector<Vec3>{};
   for (int start = 0; start < n; start += 16) {
     const int count = std::min(16, n - start);
     Vec3 x[16], y[16];
@@ -424,8 +423,8 @@ Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element&
       ++seen;
       if (peaked) {
         // Lambert's formula sees a polygon from either side; the kernel is 0 behind it.
-        if (glm::dot(x[i] - s.corners[0], ps.normal) > 0) e.forward += point_to_polygon_form_factor(x[i], pr.normal, s_polygon);
-        if (glm::dot(y[i] - r.corners[0], pr.normal) > 0) e.backward += point_to_polygon_form_factor(y[i], ps.normal, r_polygon);
+        if (glm::dot(x[i] - s.corners[0], ps.normal) > 0) e.forward += point_to_polygon_form_factor(x[i], pr.normal, s.corners, s.corner_count);
+        if (glm::dot(y[i] - r.corners[0], pr.normal) > 0) e.backward += point_to_polygon_form_factor(y[i], ps.normal, r.corners, r.corner_count);
       } else {
         const double k = kernel(x[i], pr.normal, y[i], ps.normal);
         e.forward += k * s.area;
@@ -460,12 +459,24 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   if (split) {
     if (split->is_leaf()) count_split();
     split->split();
-    for (auto& child : split->children) {
+    const auto refine_child = [&](int c, std::vector<Link>& links) {
       if (split == &r)
-        refine(*child, s, out, touching);
+        refine(*split->children[c], s, links, touching);
       else
-        refine(r, *child, out, touching);
+        refine(r, *split->children[c], links, touching);
+    };
+    if (r.depth + s.depth >= kParallelDepth) {
+      for (int c = 0; c < 4; ++c) refine_child(c, out);
+      return;
     }
+    // Near the top of a pair the four children refine as tasks of their own (one pair, the light and
+    // the floor, can hold most of a scene's links); their links are appended in child order.
+    std::array<std::vector<Link>, 4> child_links;
+    tbb::parallel_for(0, 4, [&](int c) {
+      enable_flush_to_zero();
+      refine_child(c, child_links[c]);
+    });
+    for (const auto& links : child_links) out.insert(out.end(), links.begin(), links.end());
     return;
   }
   double forward = v.forward_carries ? v.forward.form_factor : 0.0;

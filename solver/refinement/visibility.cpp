@@ -37,7 +37,10 @@ void enable_flush_to_zero() {
 
 VisibilityOracle::VisibilityOracle(const Scene& scene)
     : centre_(0.5 * (scene.bounds_min + scene.bounds_max)), size_(scene.size() > 0 ? scene.size() : 1.0) {
-  device_ = rtcNewDevice("threads=1");
+  // No "threads=N": with TBB, Embree holds that as a process-wide limit on parallelism for the
+  // device's lifetime, which left refinement and the gather on one core. Occlusion answers do not
+  // depend on how the BVH was built, so the results stay the same bits.
+  device_ = rtcNewDevice(nullptr);
   if (!device_) throw Error("Embree: cannot create a device");
   rtcSetDeviceErrorFunction(device_, record_embree_error, nullptr);
   scene_ = rtcNewScene(device_);

@@ -56,9 +56,12 @@ TEST(Reciprocity, AreaTimesFormFactorAgreesBothWays) {
       forward += f;
       backward += b;
     }
-    EXPECT_NEAR(forward, backward, 1e-3 * forward) << name;
+    // Each direction is its own unbiased estimate (a fresh draw per link), so they agree to within
+    // their sampling noise, and each lies near the exact value (unit receiver: A F = F).
+    EXPECT_NEAR(forward, backward, 3e-3 * forward) << name;
     const double exact = std::string(name) == "m1" ? 0.199824895698 : 0.200043776075;
-    EXPECT_NEAR(forward, exact, 0.01 * exact) << name;  // unit receiver: A F = F
+    EXPECT_NEAR(forward, exact, 3e-3 * exact) << name;
+    EXPECT_NEAR(backward, exact, 3e-3 * exact) << name;
   }
 }
 
