@@ -3,7 +3,7 @@ mean radiosity (face_means.py) against tests/data/reference/cornell_faces.json (
 and the same box without its blocks against cornell_empty_faces.json (0.2%), where the ceiling's light
 is all interreflection. The bounds are what the solver reaches today (the goal is 1%); the samples'
 own mean (--transport mean, biased low by the samples that accepted each link) exceeds each of them:
-floor 1.7%, mean 2.5%, worst 5.4%, and 2.3% on the empty box's ceiling."""
+floor 1.8%, worst 5.1%, mean 2.6%, and 2.8% on the empty box's ceiling."""
 import json
 import os
 import sys
