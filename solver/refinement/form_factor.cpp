@@ -35,17 +35,6 @@ double polygon_extent(PolygonView polygon) {
   return glm::length(hi - lo);
 }
 
-// Newell's vector about the mean corner, as doubled_vector_area computes it.
-Vec3 doubled_area_vector(PolygonView polygon) {
-  Vec3 centre(0.0);
-  for (std::size_t i = 0; i < polygon.count; ++i) centre += polygon.points[i];
-  centre /= static_cast<double>(polygon.count);
-  Vec3 sum(0.0);
-  for (std::size_t i = 0; i < polygon.count; ++i)
-    sum += glm::cross(polygon.points[i] - centre, polygon.points[(i + 1) % polygon.count] - centre);
-  return sum;
-}
-
 template <class Buffer>
 void clip_into(PolygonView polygon, const Vec3& origin, const Vec3& normal, Buffer& clipped) {
   for (std::size_t i = 0; i < polygon.count; ++i) {
@@ -65,7 +54,7 @@ void clip_into(PolygonView polygon, const Vec3& origin, const Vec3& normal, Buff
 template <class Buffer>
 double contour_form_factor(const Vec3& x, const Vec3& n, PolygonView polygon, Buffer& visible) {
   if (polygon.count < 3) return 0.0;
-  const Vec3 area_vector = doubled_area_vector(polygon);
+  const Vec3 area_vector = doubled_vector_area(polygon.points, polygon.count);
   const double area_vector_length = glm::length(area_vector);
   if (area_vector_length == 0) return 0.0;
   // A point in the polygon's plane sees it edge-on (this includes points on its edges); the

@@ -493,9 +493,9 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
     if (v.forward_carries) forward = point_form_factor_samples(v.receiver_points, nr, s, v.visible_fraction).k_mean * s.area;
     if (v.backward_carries) backward = point_form_factor_samples(v.source_points, ns, r, v.visible_fraction).k_mean * r.area;
   }
-  // A link to an emitter whose samples all met a blocker carries nothing, but is kept for the final
-  // gather where it traces rays: points beside a box standing on the receiver see the emitter that
-  // every sample missed.
+  // A link to an emitter that carries nothing (every ray of the draw that set it met a blocker) is kept
+  // for the final gather, which traces rays from each point: points beside a box standing on the
+  // receiver see the emitter that every sample missed.
   const auto is_emitter = [&](const Element& e) { return scene_.material_of(scene_.patches[e.patch]).is_emitter(); };
   const bool kept_for_gather = visibility_ && settings_.reconstruction == Reconstruction::gather &&
                                ((v.forward_carries && is_emitter(s)) || (v.backward_carries && is_emitter(r)));
