@@ -67,7 +67,7 @@ EffectPlan plan_effects(const Scene& scene, bool oracle_is_weighted) {
   plan.closed_environment = closes_on_itself(scene);
   plan.notes.push_back(plan.closed_environment
                            ? "environment: closed (each receiver's form factors rescaled to sum to 1)"
-                           : "environment: open (each receiver's form factors capped at a sum of 1)");
+                           : "environment: open (each receiver's form factors kept as sampled, capped only where it would reflect over 95% of its light)");
   plan.notes.push_back(grey ? "channels: 1 (every reflectance and emission is grey)" : "channels: 3 (RGB)");
   return plan;
 }

@@ -17,7 +17,7 @@ struct EffectPlan {
   // true: the surfaces close on themselves (every edge joins exactly two faces, oppositely wound),
   // so every point sees surfaces over its whole hemisphere and its form factors sum to exactly 1;
   // the solve then rescales each leaf's to 1, conserving energy where reflectance nears one.
-  // Otherwise each leaf's sum is only capped at 1.
+  // Otherwise each leaf's sum is capped only where the solve needs it to contract (radiosity_solve.cpp).
   bool closed_environment = false;
   std::vector<std::string> notes; // one line per decision, for stderr and stats.json
 

@@ -20,18 +20,29 @@ struct FlatHierarchy {
   std::vector<std::size_t> incoming_begin;        // links into element e: [incoming_begin[e], ...[e+1])
   std::vector<Incoming> incoming;
   std::vector<double> leaf_scale;                 // per element: the correction of its form factor sum
+  double largest_gain = 0;                        // over leaves: reflectance x scaled form-factor sum
 };
 
+// Where form factors may sum past 1 by sampling noise, a leaf may pass on at most this share of the
+// light that reaches it, so that the solve always contracts.
+constexpr double kLargestGain = 0.95;
+
 // A leaf gathers through its own links and its ancestors'; their form factors sum to S. In a closed
-// environment S is 1 exactly, elsewhere at most 1: sampling errors are corrected to that.
-void set_leaf_scales(FlatHierarchy& flat, const Element& e, double parent_sum, bool closed) {
+// environment S is 1 exactly, and sampling errors are corrected to that. Elsewhere S may exceed the
+// true sum, at most 1, by sampling noise alone; capping it at 1 would bias every receiver that sees
+// surfaces almost all round (a corner, a block on a floor) low, so it is capped only where the leaf
+// would then pass on more than kLargestGain of its light. Returns the largest gain rho x S, scaled.
+double set_leaf_scales(FlatHierarchy& flat, const Element& e, double parent_sum, bool closed, double rho) {
   double sum = parent_sum;
   for (std::size_t i = flat.incoming_begin[e.index]; i < flat.incoming_begin[e.index + 1]; ++i) sum += flat.incoming[i].form_factor;
   if (e.is_leaf()) {
-    flat.leaf_scale[e.index] = sum > 0 && (closed || sum > 1) ? 1 / sum : 1;
-    return;
+    const double largest_sum = closed ? 1.0 : std::max(1.0, rho > 0 ? kLargestGain / rho : 1.0);
+    flat.leaf_scale[e.index] = sum > 0 && (closed || sum > largest_sum) ? largest_sum / sum : 1;
+    return rho * sum * flat.leaf_scale[e.index];
   }
-  for (const auto& child : e.children) set_leaf_scales(flat, *child, sum, closed);
+  double gain = 0;
+  for (const auto& child : e.children) gain = std::max(gain, set_leaf_scales(flat, *child, sum, closed, rho));
+  return gain;
 }
 
 FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links, bool closed) {
@@ -55,7 +66,11 @@ FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links
     if (l.reverse_form_factor > 0) flat.incoming[fill[l.source->index]++] = {l.receiver->index, l.reverse_form_factor};
   }
   flat.leaf_scale.assign(flat.elements.size(), 1.0);
-  for (int p = 0; p < hierarchy.patch_count(); ++p) set_leaf_scales(flat, hierarchy.root(p), 0.0, closed);
+  for (int p = 0; p < hierarchy.patch_count(); ++p) {
+    const Scene& scene = hierarchy.scene();
+    const double rho = max_channel(scene.material_of(scene.patches[p]).reflectance);
+    flat.largest_gain = std::max(flat.largest_gain, set_leaf_scales(flat, hierarchy.root(p), 0.0, closed, rho));
+  }
   return flat;
 }
 
@@ -125,12 +140,10 @@ SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links
   const Scene& scene = hierarchy.scene();
   index_elements(hierarchy);
   const FlatHierarchy flat = flatten(hierarchy, links, plan.closed_environment);
-  double rho = 0;
-  for (const Material& m : scene.materials)
-    for (int c = 0; c < plan.channels; ++c) rho = std::max(rho, m.reflectance[c]);
   GaussSeidelSweeper sweeper(scene, flat, plan.channels);
   SolveResult result;
-  const double contraction = rho / (1 - rho);
+  // Each sweep shrinks the error at least by the largest gain g, so what remains is at most g/(1-g) x the change.
+  const double contraction = flat.largest_gain / (1 - flat.largest_gain);
   while (result.iterations < settings.max_iterations) {
     if (progress && progress->cancelled()) throw Interrupted();
     const double change = sweeper.sweep();

@@ -1,9 +1,11 @@
 """The Cornell box at the defaults against the independent path tracer (tests/reference/): each face's
 mean radiosity (face_means.py) against tests/data/reference/cornell_faces.json (0.3% standard error),
 and the same box without its blocks against cornell_empty_faces.json (0.2%), where the ceiling's light
-is all interreflection. The bounds are what the solver reaches today (the goal is 1%); the samples'
-own mean (--transport mean, biased low by the samples that accepted each link) exceeds each of them:
-floor 1.8%, worst 5.1%, mean 2.6%, and 2.8% on the empty box's ceiling."""
+is all interreflection. The bounds are what the solver reaches today (the goal is 1%). Each is broken
+by one of two biases it once had: the samples' own mean (--transport mean, biased low by the samples
+that accepted each link: floor 1.8%, worst 5.1%, mean 2.6%, empty box 2.8%), and form-factor sums
+capped at 1 in an open scene, which darkened every receiver that sees surfaces almost all round
+(mean 1.78%, empty box 1.19%)."""
 import json
 import os
 import sys
@@ -16,8 +18,8 @@ SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 CLI = os.environ["PENUMBRA_CLI"]
 CASES = [
     # scene, reference, bound on the floor, on every face, on the mean over faces
-    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.015, 0.045, 0.022),
-    ("tests/data/scenes/cornell_empty.obj", "tests/data/reference/cornell_empty_faces.json", 0.012, 0.012, 0.012),
+    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.038, 0.013),
+    ("tests/data/scenes/cornell_empty.obj", "tests/data/reference/cornell_empty_faces.json", 0.0105, 0.0105, 0.0105),
 ]
 
 
