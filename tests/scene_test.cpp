@@ -418,6 +418,43 @@ TEST_F(SceneFiles, MissingMtlGivesAWarningAndTheDefaultMaterial) {
   EXPECT_TRUE(warned_about_white);
 }
 
+TEST_F(SceneFiles, UnsimulatedMtlParametersAreNamedInOneWarningWithTheirFirstLines) {
+  const fs::path mtl = write("shiny.mtl",
+                             "# a material as Blender writes it\n"
+                             "newmtl lamp\n"
+                             "Ns 250\n"             // line 3
+                             "Ka 1 1 1\n"
+                             "Kd 0.5 0.5 0.5\n"
+                             "Ks 0.5 0.5 0.5\n"     // line 6
+                             "Ke 1 1 1\n"
+                             "Ni 1.45\n"
+                             "d 1\n"
+                             "illum 2\n"            // line 10
+                             "newmtl glass\n"
+                             "Kd 0.1 0.1 0.1\n"
+                             "Ns 10\n"              // used again: named once, at line 3
+                             "Tr 0.5\n"
+                             "Tf 1 1 1\n"
+                             "map_Kd wood.png\n"    // line 16
+                             "bump wood_bump.png\n"
+                             "disp wood_disp.png\n"
+                             "refl sky.png\n");
+  const fs::path obj = write("shiny.obj", "mtllib shiny.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nusemtl lamp\nf 1 2 3\n");
+  const Scene scene = load_obj(obj);
+  ASSERT_EQ(scene.warnings.size(), 1u);
+  EXPECT_EQ(scene.warnings[0],
+            mtl.string() +
+                ":3: ignored (Penumbra simulates diffuse reflection Kd and emission Ke only): Ns (line 3), Ka (line 4), "
+                "Ks (line 6), Ni (line 8), d (line 9), illum (line 10), Tr (line 14), Tf (line 15), map_Kd (line 16), "
+                "bump (line 17), disp (line 18), refl (line 19)");
+}
+
+TEST_F(SceneFiles, AnMtlOfKdAndKeOnlyGivesNoWarning) {
+  write("plain.mtl", "# comment\nnewmtl lamp\nKd 0 0 0\nKe 1 1 1\n\nnewmtl grey\nKd 0.5\n");
+  const fs::path obj = write("plain.obj", "mtllib plain.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nusemtl lamp\nf 1 2 3\n");
+  EXPECT_TRUE(load_obj(obj).warnings.empty());
+}
+
 TEST_F(SceneFiles, MissingFileIsAnInputErrorWithoutLine) {
   const Thrown e = error_of_loading(dir_ / "nowhere.obj");
   ASSERT_TRUE(e.thrown);

@@ -410,12 +410,18 @@ ObjIndex index_obj(const std::string& text, const std::string& stem, Scene& scen
   return index;
 }
 
-// Indexes one MTL file: the `newmtl` line of each material and its Kd and Ke, read in double.
-void index_mtl(const std::string& text, const std::string& file, std::vector<MtlEntry>& entries) {
+// Indexes one MTL file: the `newmtl` line of each material and its Kd and Ke, read in double. Every
+// other parameter (Ks, Ns, d, illum, map_Kd, ...) is named in one warning, with the line of its first use.
+void index_mtl(const std::string& text, const std::string& file, std::vector<MtlEntry>& entries,
+               std::vector<std::string>& warnings) {
   std::size_t current = entries.size();  // none until the first `newmtl` of this file
+  std::vector<NamedLine> ignored;        // in order of first use
   for_each_line(text, [&](int line, std::size_t, std::string_view content) {
     const std::vector<std::string_view> words = split_words(content);
     if (words.empty() || words[0][0] == '#') return;
+    if (words[0] != "newmtl" && words[0] != "Kd" && words[0] != "Ke" &&
+        std::none_of(ignored.begin(), ignored.end(), [&](const NamedLine& seen) { return seen.name == words[0]; }))
+      ignored.push_back({std::string(words[0]), line});
     if (words[0] == "newmtl") {
       // tinyobjloader names the material by the rest of the line, trailing blanks trimmed.
       const std::size_t start = content.find("newmtl") + 7;
@@ -434,6 +440,11 @@ void index_mtl(const std::string& text, const std::string& file, std::vector<Mtl
       (words[0] == "Kd" ? entries[current].kd : entries[current].ke) = colour;
     }
   });
+  if (ignored.empty()) return;
+  std::string names;
+  for (const NamedLine& key : ignored) names += fmt::format("{}{} (line {})", names.empty() ? "" : ", ", key.name, key.line);
+  warnings.push_back(located(file, ignored.front().line,
+                             "ignored (Penumbra simulates diffuse reflection Kd and emission Ke only): " + names));
 }
 
 void check_material(const MtlEntry& entry) {
@@ -501,7 +512,7 @@ Scene load_obj(const std::filesystem::path& path) {
       continue;
     }
     const std::string text = read_file(mtl_path, mtl_path.string(), 0);
-    index_mtl(text, mtl_path.string(), entries);
+    index_mtl(text, mtl_path.string(), entries, scene.warnings);
     mtl_text += text + "\n";
   }
   for (const MtlEntry& entry : entries) check_material(entry);
