@@ -49,6 +49,7 @@ nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan, cons
       // The final gather's work: link directions it evaluates per point, and the shadow rays of every
       // output read so far (vertices at solve time, then probes and texels).
       {"gather", {{"links", s.gathered_links}, {"rays", solution.gather_rays()}}},
+      {"peak_memory_mib", s.peak_memory_mib},
       {"effects", {{"visibility", plan.trace_visibility}, {"penumbra_weight", plan.weight_penumbrae},
                    {"channels", plan.channels}, {"notes", plan.notes}}},
       {"warnings", s.warnings},

@@ -13,6 +13,7 @@
 #include "plugin/output_stage.h"
 #include "plugin/progress_display.h"
 #include "solver/errors.h"
+#include "solver/memory/memory.h"
 #include "solver/pipeline.h"
 
 namespace penumbra {
@@ -67,8 +68,9 @@ int run_bake(const BakeOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   ProgressDisplay progress(parse_progress_style(o.progress));
-  const SolverSettings settings = o.solver.settings();
+  SolverSettings settings = o.solver.settings();
   validate_settings(settings);
+  resolve_memory_budget(settings);  // before loading, so that the share is of what the machine had free
   if (!(o.exposure > 0)) throw OptionError(fmt::format("--exposure {} must be positive", o.exposure));
   if (o.lightmap.resolution < 8 || o.lightmap.resolution > 16384)
     throw OptionError(fmt::format("--lightmap-res {} must be in 8..16384", o.lightmap.resolution));
@@ -116,6 +118,7 @@ int run_bake(const BakeOptions& o) {
   }
   if (interrupt_requested()) throw Interrupted();
   solution.stats.seconds.total = std::chrono::duration<double>(Clock::now() - start).count();
+  solution.stats.peak_memory_mib = peak_resident_mib();
   write_json(stats_json(solution, plan, settings), stage.dir() / "stats.json");
   stage.commit();
   progress.update("write", 1, 1);

@@ -64,6 +64,8 @@ int main(int argc, char** argv) {
     return fail(e.what(), 3);
   } catch (const penumbra::OutputError& e) {
     return fail(e.what(), 5);
+  } catch (const penumbra::MemoryBudgetError& e) {
+    return fail(e.what(), 7);
   } catch (const penumbra::Interrupted& e) {
     return fail(e.what(), 130);
   } catch (const std::exception& e) {

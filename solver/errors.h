@@ -52,6 +52,13 @@ class Interrupted : public Error {
   explicit Interrupted(const std::string& what = "interrupted: nothing was written") : Error(what) {}
 };
 
+// Even unsubdivided, the scene's estimated memory exceeds the memory budget (--memory-budget):
+// baking it would meet the kernel's OOM killer, so it stops first.
+class MemoryBudgetError : public Error {
+ public:
+  using Error::Error;
+};
+
 // A numerical invariant failed (a NaN or Inf would have left the solver): a bug, never bad input.
 class NumericalError : public Error {
  public:

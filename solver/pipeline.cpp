@@ -12,6 +12,7 @@
 #include "solver/hierarchy/element_tree.h"
 #include "solver/errors.h"
 #include "solver/gather/final_gather.h"
+#include "solver/memory/memory.h"
 #include "solver/solve/radiosity_solve.h"
 #include "solver/refinement/refinement.h"
 #include "solver/refinement/oracle.h"
@@ -51,7 +52,9 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
                          ProgressObserver* progress, SolveStats& stats) {
   Refined out;
   out.hierarchy = std::make_unique<Hierarchy>(scene);
-  RefinementBudget budget{settings.max_links, settings.memory_budget_mb * 1024 * 1024};
+  // A budget beyond what bytes can count is no budget.
+  const std::size_t budget_bytes = settings.memory_budget_mb > (SIZE_MAX >> 20) ? 0 : settings.memory_budget_mb << 20;
+  RefinementBudget budget{settings.max_links, budget_bytes};
   Refiner refiner(*out.hierarchy, plan, oracle, settings, visibility, progress, budget);
   double brightest = 0;
   std::vector<double> patch_brightness;
@@ -93,8 +96,15 @@ void validate_settings(const SolverSettings& s) {
   if (s.gather_rays < 1 || s.gather_rays > 4096) throw OptionError(fmt::format("--gather-rays {} must be in 1..4096", s.gather_rays));
 }
 
-Solution solve_scene(const Scene& scene, const SolverSettings& settings, ProgressObserver* progress, EffectPlan* plan_out) {
-  validate_settings(settings);
+void resolve_memory_budget(SolverSettings& settings) {
+  if (settings.memory_budget_mb == 0) settings.memory_budget_mb = automatic_memory_budget_mib();
+}
+
+Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, ProgressObserver* progress,
+                     EffectPlan* plan_out) {
+  validate_settings(given_settings);
+  SolverSettings settings = given_settings;
+  resolve_memory_budget(settings);
   const auto start = Clock::now();
   std::unique_ptr<tbb::global_control> thread_limit;
   if (settings.threads > 0)
@@ -129,7 +139,11 @@ Solution solve_scene(const Scene& scene, const SolverSettings& settings, Progres
     try {
       refined = refine_and_solve(scene, attempt, plan, *oracle, visibility.get(), progress, stats);
       break;
-    } catch (const BudgetExceeded&) {
+    } catch (const BudgetExceeded& exceeded) {
+      if (attempt.min_area > largest_patch && exceeded.memory)
+        throw MemoryBudgetError(fmt::format(
+            "even unsubdivided, the scene's {} patches need more than the memory budget of {} MiB (--memory-budget)",
+            scene.patches.size(), attempt.memory_budget_mb));
       if (attempt.min_area > largest_patch) {
         attempt.max_links = attempt.memory_budget_mb = 0;
         warn(stats, progress, "link or memory budget below what the unsubdivided patches need: solving them unsubdivided");
@@ -183,6 +197,7 @@ Solution solve_scene(const Scene& scene, const SolverSettings& settings, Progres
     stats.seconds.gather = seconds_since(gather_start);
   }
   stats.seconds.total = seconds_since(start);
+  stats.peak_memory_mib = peak_resident_mib();
   return solution;
 }
 

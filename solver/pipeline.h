@@ -15,4 +15,7 @@ Solution solve_scene(const Scene& scene, const SolverSettings& settings, Progres
 
 void validate_settings(const SolverSettings& settings);
 
+// --memory-budget 0 made automatic: the MiB of automatic_memory_budget_mib() (solver/memory/memory.h).
+void resolve_memory_budget(SolverSettings& settings);
+
 }  // namespace penumbra

@@ -33,7 +33,7 @@ struct SolverSettings {
   int threads = 0;
   int max_iterations = 200000;
   std::size_t max_links = 0;
-  std::size_t memory_budget_mb = 0;
+  std::size_t memory_budget_mb = 0;  // 0: resolve_memory_budget sets it from the machine
   Transport transport = Transport::independent;
   Reconstruction reconstruction = Reconstruction::gather;
   double gather_eps = 0.002;
@@ -95,7 +95,10 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "link budget (0 = none); when reached, refinement starts again coarser (twice the Feps, four times the "
        "minimum area), with a warning, down to unsubdivided patches"},
       {"memory-budget", &S::memory_budget_mb,
-       "budget of the hierarchy's estimated memory in MiB (0 = none); when reached, the same as for --max-links"},
+       "budget of the bake's estimated memory in MiB; 0 = automatic: 75% of the memory available when the bake "
+       "starts (MemAvailable, within a container's limit), written to stats.json as the MiB it came to. When reached, "
+       "the same as for --max-links; when even unsubdivided patches exceed it, the bake stops with exit code 7. A "
+       "value above the machine's memory lifts it (and risks the kernel's OOM killer)"},
       {"transport", &S::transport,
        "form factor a link carries: independent = the mean over a second, fresh draw of sample pairs and rays "
        "(Lambert's point-to-polygon form factor where elements touch), free of the low bias of the samples that "

@@ -33,6 +33,7 @@ struct SolveStats {
   int iterations = 0;
   double residual = 0;          // bound on the relative error left by stopping: |dB|*rho/(1-rho)/|B|
   PhaseSeconds seconds;
+  double peak_memory_mib = 0;   // the process's peak resident memory (ru_maxrss) when the stats were taken
   std::vector<std::string> warnings;
 };
 

@@ -71,6 +71,15 @@ def same_default(readme, shown):
     return True
 
 
+def meminfo_mib(key):
+    with open("/proc/meminfo") as f:
+        for line in f:
+            name, value = line.split(":")
+            if name == key:
+                return int(value.split()[0]) / 1024
+    raise AssertionError(f"/proc/meminfo has no {key}")
+
+
 class Options(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -108,6 +117,7 @@ class Options(unittest.TestCase):
     def test_stats_record_every_solver_setting(self):
         given = {"--oracle": "ceb", "--eps": "0.05", "--transport": "midpoint", "--reconstruction": "smooth",
                  "--gather-eps": "0.01", "--gather-rays": "4", "--max-links": "100000"}
+        available_before, memory_total = meminfo_mib("MemAvailable"), meminfo_mib("MemTotal")
         with tempfile.TemporaryDirectory() as d:
             out = os.path.join(d, "out")
             args = [a for pair in given.items() for a in pair]
@@ -118,6 +128,12 @@ class Options(unittest.TestCase):
                 settings = json.load(f)["settings"]
         solver_options = set(self.help["bake"]) - OUTPUT_OPTIONS - USAGE_OPTIONS
         self.assertEqual({"--" + key for key in settings}, solver_options)
+        # --memory-budget 0 (the default) is recorded as the MiB it resolved to: 75% of MemAvailable.
+        budget = settings.pop("memory-budget")
+        self.assertEqual(self.help["bake"]["--memory-budget"][0], "0")
+        self.assertIsInstance(budget, int)
+        self.assertGreater(budget, 0.75 * 0.5 * available_before)
+        self.assertLessEqual(budget, 0.75 * memory_total)
         for key, value in settings.items():
             expected = given.get("--" + key, self.help["bake"]["--" + key][0])
             self.assertTrue(same_default(expected, str(value)), f"{key}: {value}, expected {expected}")

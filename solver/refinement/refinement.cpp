@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 
+#include <fmt/format.h>
 #include <tbb/parallel_for.h>
 
 #include "solver/errors.h"
@@ -19,6 +21,9 @@ constexpr int kWeightPoints = 16;       // receiver points for the penumbra weig
 constexpr int kWeightRaysPerPoint = 16; // rays from each point to each emitter
 constexpr std::uint64_t kIndependentStream = 0x1DE9E;  // seeds the second draw of an accepted link
 constexpr int kParallelDepth = 6;       // element pairs above this summed depth split into parallel tasks
+// The whole bake's bytes per patch, pair, element, link: 1.2-2.3x ru_maxrss on room938 and halls (docs/results.md, "Scale").
+constexpr std::size_t kBytesPerPatch = 4096, kBytesPerPair = 64, kBytesPerElement = 512, kBytesPerLink = 160;
+constexpr std::size_t kBytesFixed = 32 << 20;  // the process before any scene: libraries, Embree, TBB
 
 bool in_front(const Patch& p, const Patch& of, double tolerance) {
   for (int i = 0; i < p.corner_count; ++i)
@@ -97,12 +102,13 @@ double effective_min_area(const Scene& scene, const SolverSettings& settings) {
   return 1e-5 * total_area;
 }
 
-std::vector<std::pair<int, int>> initial_pairs(const Scene& scene) {
+std::vector<std::pair<int, int>> initial_pairs(const Scene& scene, std::size_t max_pairs) {
   const double tolerance = 1e-9 * scene.size();
   std::vector<std::pair<int, int>> pairs;
   const int n = static_cast<int>(scene.patches.size());
   for (int p = 0; p < n; ++p)
     for (int q = p + 1; q < n; ++q) {
+      if (pairs.size() > max_pairs) return pairs;
       if (!EffectPlan::light_passes_on(scene, p, q) && !EffectPlan::light_passes_on(scene, q, p)) continue;
       if (in_front(scene.patches[q], scene.patches[p], tolerance) &&
           in_front(scene.patches[p], scene.patches[q], tolerance))
@@ -158,18 +164,26 @@ double Refiner::kernel(const Vec3& x, const Vec3& nx, const Vec3& y, const Vec3&
   return cos_x * cos_y / (M_PI * r2 * r2);
 }
 
+std::size_t estimated_bake_bytes(std::size_t patches, std::size_t pairs, std::size_t elements, std::size_t links) {
+  return kBytesFixed + patches * kBytesPerPatch + pairs * kBytesPerPair + elements * kBytesPerElement + links * kBytesPerLink;
+}
+
+bool Refiner::over_memory_budget() const {
+  return budget_.max_bytes && estimated_bake_bytes(scene_.patches.size(), pair_count_, element_count_.load(),
+                                                   link_count_.load()) > budget_.max_bytes;
+}
+
 void Refiner::count_link() {
   const std::size_t links = ++link_count_;
   if (budget_.max_links && links > budget_.max_links) throw BudgetExceeded{};
+  if (over_memory_budget()) throw BudgetExceeded{true};
   // A single pair can refine for seconds: look for Ctrl-C along the way, not only between pairs.
   if (links % 4096 == 0 && progress_ && progress_->cancelled()) throw Interrupted();
 }
 
 void Refiner::count_split() {
-  const std::size_t elements = element_count_ += 4;
-  if (budget_.max_bytes &&
-      elements * (sizeof(Element) + 64) + link_count_.load() * sizeof(Link) > budget_.max_bytes)
-    throw BudgetExceeded{};
+  element_count_ += 4;
+  if (over_memory_budget()) throw BudgetExceeded{true};
 }
 
 // An element split since the last solve has no index yet: its radiosity is its nearest solved ancestor's.
@@ -509,7 +523,22 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
 std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightness) {
   patch_brightness_ = patch_brightness;
   element_brightness_ = nullptr;
-  const auto pairs = initial_pairs(scene_);
+  // Refining coarser cannot reduce the pairs, and each makes a link unless every ray between them is
+  // blocked: a scene whose pairs and their links exceed the budget stops here, before they are all listed.
+  const std::size_t patches = scene_.patches.size();
+  const std::size_t without_pairs = estimated_bake_bytes(patches, 0, element_count_.load(), 0);
+  const std::size_t max_pairs = !budget_.max_bytes ? SIZE_MAX
+                                : budget_.max_bytes > without_pairs
+                                    ? (budget_.max_bytes - without_pairs) / (kBytesPerPair + kBytesPerLink)
+                                    : 0;
+  const auto pairs = initial_pairs(scene_, max_pairs);
+  if (pairs.size() > max_pairs)
+    throw MemoryBudgetError(fmt::format(
+        "{} patches make more than {} facing pairs, whose links need an estimated {} MiB or more before any "
+        "subdivision, above the memory budget of {} MiB (--memory-budget)",
+        patches, max_pairs, estimated_bake_bytes(patches, pairs.size(), element_count_.load(), pairs.size()) >> 20,
+        budget_.max_bytes >> 20));
+  pair_count_ = pairs.size();
   std::vector<std::vector<Link>> per_pair(pairs.size());
   std::atomic<std::size_t> done{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pairs.size(), 1), [&](const auto& range) {

@@ -30,12 +30,17 @@ struct Link {
 };
 
 // Thrown inside refinement when the link or memory budget is exceeded; the caller coarsens.
-struct BudgetExceeded {};
+struct BudgetExceeded {
+  bool memory = false;  // the memory budget, not the link budget
+};
 
 struct RefinementBudget {
   std::size_t max_links = 0;     // 0 = unlimited
   std::size_t max_bytes = 0;     // 0 = unlimited
 };
+
+// The whole bake's memory (hierarchy, links, solve, gather, meshes), estimated from what it holds.
+std::size_t estimated_bake_bytes(std::size_t patches, std::size_t pairs, std::size_t elements, std::size_t links);
 
 class Refiner {
  public:
@@ -75,6 +80,7 @@ class Refiner {
   double brightness_of(const Element& e) const;
   void count_link();
   void count_split();
+  bool over_memory_budget() const;
 
   Hierarchy& hierarchy_;
   const Scene& scene_;
@@ -93,12 +99,14 @@ class Refiner {
   std::atomic<std::uint64_t> rays_{0};
   std::atomic<std::size_t> link_count_{0};
   std::atomic<std::size_t> element_count_{0};
+  std::size_t pair_count_ = 0;  // initial pairs of the current refinement, for the memory estimate
 };
 
 // The minimum element area in force: settings.min_area, or 1e-5 of the scene's total area when 0.
 double effective_min_area(const Scene& scene, const SolverSettings& settings);
 
-// Patch pairs that face each other and between which light can pass, p < q, in a fixed order.
-std::vector<std::pair<int, int>> initial_pairs(const Scene& scene);
+// Patch pairs that face each other and between which light can pass, p < q, in a fixed order; it stops
+// once it has found more than max_pairs (the caller's budget is then exceeded).
+std::vector<std::pair<int, int>> initial_pairs(const Scene& scene, std::size_t max_pairs = SIZE_MAX);
 
 }  // namespace penumbra

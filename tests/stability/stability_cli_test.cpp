@@ -313,5 +313,36 @@ TEST(Budgets, MaxLinksCoarsensWithAWarning) {
   for (const float value : mesh.vertex_values) ASSERT_TRUE(std::isfinite(value));
 }
 
+// A memory budget below what the Cornell box needs at the defaults is met the same way, and stats.json
+// records the budget given and the process's peak resident memory.
+TEST(Budgets, MemoryBudgetCoarsensWithAWarning) {
+  const TempDir dir;
+  const fs::path out = dir.path() / "out";
+  const CommandResult r = run_cli("bake " + quoted(example("cornell")) + " -o " + quoted(out) +
+                                      " --memory-budget 100 --progress plain",
+                                  dir.path(), 120);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "warning: link or memory budget reached: refining again coarser")) << r.err;
+  const nlohmann::json stats = nlohmann::json::parse(read_text(out / "stats.json"));
+  EXPECT_EQ(stats.at("settings").at("memory-budget").get<std::size_t>(), 100u);
+  EXPECT_GT(stats.at("eps").get<double>(), 0.01);  // coarser than the default Feps
+  EXPECT_GT(stats.at("peak_memory_mib").get<double>(), 1.0);
+  const PlyMesh mesh = read_ply(out / "mesh.ply");
+  for (const float value : mesh.vertex_values) ASSERT_TRUE(std::isfinite(value));
+}
+
+// A budget that not even the unsubdivided patches fit stops the bake with exit code 7, naming the
+// option, and writes nothing.
+TEST(Budgets, MemoryBudgetBelowTheUnsubdividedSceneStopsWithExitCode7) {
+  const TempDir dir;
+  const fs::path out = dir.path() / "out";
+  const CommandResult r = run_cli("bake " + quoted(example("cornell")) + " -o " + quoted(out) +
+                                      " --memory-budget 1 --progress plain",
+                                  dir.path(), 60);
+  EXPECT_EQ(r.exit_code, 7) << r.err;
+  EXPECT_TRUE(contains(r.err, "memory budget of 1 MiB (--memory-budget)")) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
 }  // namespace penumbra::stability
