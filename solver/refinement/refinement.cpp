@@ -534,10 +534,9 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
   const auto pairs = initial_pairs(scene_, max_pairs);
   if (pairs.size() > max_pairs)
     throw MemoryBudgetError(fmt::format(
-        "{} patches make more than {} facing pairs, whose links need an estimated {} MiB or more before any "
-        "subdivision, above the memory budget of {} MiB (--memory-budget)",
-        patches, max_pairs, estimated_bake_bytes(patches, pairs.size(), element_count_.load(), pairs.size()) >> 20,
-        budget_.max_bytes >> 20));
+        "{} patches make more than {} facing pairs: with a link each, they need more than the memory budget of {} MiB "
+        "(--memory-budget) before any subdivision",
+        patches, max_pairs, budget_.max_bytes >> 20));
   pair_count_ = pairs.size();
   std::vector<std::vector<Link>> per_pair(pairs.size());
   std::atomic<std::size_t> done{0};
