@@ -10,6 +10,7 @@
 
 #include "solver/errors.h"
 #include "solver/math/geometry.h"
+#include "solver/refinement/box_overlaps.h"
 #include "solver/refinement/form_factor.h"
 #include "solver/refinement/sampling.h"
 
@@ -144,12 +145,31 @@ Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementO
   touch_tolerance_ = 1e-7 * scene_.size();
   // Crossing matters only for what rays can see; without visibility no receiver is ever cut.
   touching_patches_.resize(scene_.patches.size());
-  for (int p = 0; visibility_ && p < hierarchy.patch_count(); ++p)
-    for (int q = p + 1; q < hierarchy.patch_count(); ++q)
-      if (elements_touch(hierarchy.root(p), scene_.patches[p].normal, hierarchy.root(q), scene_.patches[q].normal, touch_tolerance_)) {
-        touching_patches_[p].push_back(q);
-        touching_patches_[q].push_back(p);
+  if (visibility_) {
+    // Only patches whose bounding spheres, widened by the tolerance, meet can touch (elements_touch's own
+    // first test): boxes around those spheres, wider still against rounding, are searched on a grid.
+    std::vector<Box> spheres(hierarchy.patch_count());
+    for (int p = 0; p < hierarchy.patch_count(); ++p) {
+      const Vec3 centre = centroid(hierarchy.root(p));
+      const double reach = bounding_radius(hierarchy.root(p), centre) + touch_tolerance_;
+      spheres[p] = {centre - Vec3(reach), centre + Vec3(reach)};
+    }
+    const std::vector<std::pair<int, int>> candidates = overlapping_boxes(spheres);
+    std::vector<char> touch(candidates.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, candidates.size(), 256), [&](const auto& range) {
+      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+        const auto [p, q] = candidates[i];
+        touch[i] = elements_touch(hierarchy.root(p), scene_.patches[p].normal, hierarchy.root(q),
+                                  scene_.patches[q].normal, touch_tolerance_);
       }
+    });
+    for (std::size_t i = 0; i < candidates.size(); ++i)
+      if (touch[i]) {
+        touching_patches_[candidates[i].first].push_back(candidates[i].second);
+        touching_patches_[candidates[i].second].push_back(candidates[i].first);
+      }
+    for (std::vector<int>& touching : touching_patches_) std::sort(touching.begin(), touching.end());
+  }
   for (std::size_t i = 0; i < scene_.patches.size(); ++i)
     if (scene_.material_of(scene_.patches[i]).is_emitter()) emitters_.push_back(static_cast<int>(i));
   element_count_ = static_cast<std::size_t>(hierarchy.patch_count());
