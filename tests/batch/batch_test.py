@@ -54,8 +54,9 @@ def statuses(output):
 
 
 def tree(folder):
-    """Relative path: bytes of every file; of stats.json, all but the timings and the thread count
-    (results are the same bits for any count, which this compares too)."""
+    """Relative path: bytes of every file; of stats.json, all but the timings, the thread count, the peak
+    memory and the automatic memory budget (results are the same bits for any count, which this compares
+    too; the budget follows the memory free when each bake starts)."""
     files = {}
     for directory, _, names in os.walk(folder):
         for name in names:
@@ -64,7 +65,7 @@ def tree(folder):
                 content = f.read()
             if name == "stats.json":
                 stats = json.loads(content)
-                del stats["seconds"], stats["settings"]["threads"]
+                del stats["seconds"], stats["settings"]["threads"], stats["peak_memory_mib"], stats["settings"]["memory-budget"]
                 content = json.dumps(stats, sort_keys=True).encode()
             files[os.path.relpath(path, folder)] = content
     return files
