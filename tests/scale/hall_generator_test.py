@@ -140,7 +140,8 @@ class HallGeneratorTest(unittest.TestCase):
         geo.write_probe_points(probes, [(0.8, 0.0, 0.8), (0.0, 2.8, 1.0), (0.8, 3.2, 0.8)],
                                [(0, 1, 0), (1, 0, 0), (0, -1, 0)])
         out = self.folder("bake")
-        geo.bake(obj, out, "--eps", "0.2", "--samples", "4", "--probe", probes)
+        # Unsubdivided (about 4 s): a bake at the defaults takes minutes here (docs/results.md, "Scale").
+        geo.bake(obj, out, "--min-area", "1e9", "--samples", "4", "--probe", probes)
         for name in ("stats.json", "mesh.ply", "probe.csv"):
             self.assertTrue(os.path.isfile(os.path.join(out, name)), name)
         vertices, triangles = geo.read_binary_ply(os.path.join(out, "mesh.ply"))
