@@ -45,7 +45,8 @@ nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan, cons
       {"iterations", s.iterations},
       {"residual", s.residual},
       {"seconds", {{"load", s.seconds.load}, {"plan", s.seconds.plan}, {"refine", s.seconds.refine},
-                   {"solve", s.seconds.solve}, {"gather", s.seconds.gather}, {"total", s.seconds.total}}},
+                   {"solve", s.seconds.solve}, {"gather", s.seconds.gather}, {"write", s.seconds.write},
+                   {"total", s.seconds.total}}},
       // The final gather's work: link directions it evaluates per point, and the shadow rays of every
       // output read so far (vertices at solve time, then probes and texels).
       {"gather", {{"links", s.gathered_links}, {"rays", solution.gather_rays()}}},

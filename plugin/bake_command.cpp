@@ -94,6 +94,7 @@ int run_bake(const BakeOptions& o) {
   for (const std::string& note : plan.notes) progress.note(note);
 
   progress.update("write", 0, 1);
+  const auto write_start = Clock::now();
   OutputStage stage(o.outdir);
   write_ply(solution, stage.dir() / "mesh.ply", o.exposure);
   if (o.vertex_colors) write_gltf(solution, stage.dir() / "mesh.gltf", o.exposure);
@@ -117,6 +118,7 @@ int run_bake(const BakeOptions& o) {
     write_pov_scene(solution, pov, atlas ? &*atlas : nullptr, stage.dir());
   }
   if (interrupt_requested()) throw Interrupted();
+  solution.stats.seconds.write = std::chrono::duration<double>(Clock::now() - write_start).count();
   solution.stats.seconds.total = std::chrono::duration<double>(Clock::now() - start).count();
   solution.stats.peak_memory_mib = peak_resident_mib();
   write_json(stats_json(solution, plan, settings), stage.dir() / "stats.json");

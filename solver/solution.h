@@ -19,7 +19,8 @@ namespace penumbra {
 class FinalGather;
 
 struct PhaseSeconds {
-  double load = 0, plan = 0, refine = 0, solve = 0, gather = 0, total = 0;
+  // write: the outputs, texels and probes gathered as they are written (the solve gathers only vertices).
+  double load = 0, plan = 0, refine = 0, solve = 0, gather = 0, write = 0, total = 0;
 };
 
 struct SolveStats {

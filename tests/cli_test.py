@@ -95,8 +95,9 @@ class CommandLine(unittest.TestCase):
                 stats = json.load(f)
             for key in ["oracle", "eps", "T", "samples", "patches", "elements", "leaves", "links", "rays", "iterations", "residual", "seconds", "objects"]:
                 self.assertIn(key, stats)
-            for key in ["load", "refine", "solve", "total"]:
+            for key in ["load", "refine", "solve", "write", "total"]:
                 self.assertGreaterEqual(stats["seconds"][key], 0)
+            self.assertGreaterEqual(stats["seconds"]["total"], stats["seconds"]["write"] + stats["seconds"]["refine"])
             self.assertEqual(stats["patches"], 2)
             self.assertEqual(stats["rays"], 0)  # nothing can occlude between two facing squares
             names = {o["name"]: o for o in stats["objects"]}
