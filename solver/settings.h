@@ -87,7 +87,7 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "sampled: the kernel's lower bound is its smallest sample. zero: the seed's M3/M4 setting, k_min = 0 in the "
        "bound and in TEB's middle value, so TEB transports k_max·A/2 (biased high); offered for reproducing the seed"},
       {"tol", &S::tol,
-       "the solve stops when the bound on its remaining error, ‖ΔB‖·ρ/(1−ρ), is below this fraction of the largest "
+       "the solve stops when the bound on its remaining error, ‖ΔB‖·g/(1−g) with g the largest share of its light a leaf passes on (ρ times its form-factor sum), is below this fraction of the largest "
        "reflected radiosity (emission excluded)"},
       {"threads", &S::threads, "worker threads (0 = all cores); results are the same bits for any count"},
       {"max-iterations", &S::max_iterations, "solve sweeps at most (reaching it is a warning)"},

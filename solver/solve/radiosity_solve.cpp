@@ -66,8 +66,8 @@ FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links
     if (l.reverse_form_factor > 0) flat.incoming[fill[l.source->index]++] = {l.receiver->index, l.reverse_form_factor};
   }
   flat.leaf_scale.assign(flat.elements.size(), 1.0);
+  const Scene& scene = hierarchy.scene();
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
-    const Scene& scene = hierarchy.scene();
     const double rho = max_channel(scene.material_of(scene.patches[p]).reflectance);
     flat.largest_gain = std::max(flat.largest_gain, set_leaf_scales(flat, hierarchy.root(p), 0.0, closed, rho));
   }

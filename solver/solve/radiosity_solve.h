@@ -16,8 +16,8 @@ struct SolveResult {
   std::vector<Rgb> radiosity;   // per element, by Element::index (inner elements: area-weighted mean)
   std::vector<double> leaf_scale;  // per leaf, by Element::index: the correction of its form-factor sum
   int iterations = 0;
-  // Stopping rule (shared/reference-data.md): |B - B*| <= |dB| rho / (1 - rho) for a contraction of
-  // factor rho, the largest reflectance; this bound relative to max B is what `tol` limits.
+  // Stopping rule (shared/reference-data.md): |B - B*| <= |dB| g / (1 - g) for a contraction of factor
+  // g, the largest reflectance x form-factor sum over the leaves; this bound relative to max B is what `tol` limits.
   double residual = 0;
   bool converged = false;
 };
