@@ -11,11 +11,6 @@ namespace {
 constexpr double kMaxCellsPerAxis = 1 << 20;
 constexpr std::int64_t kMaxCellsPerBox = 4096;
 
-bool overlap(const Box& a, const Box& b) {
-  return a.lo.x <= b.hi.x && b.lo.x <= a.hi.x && a.lo.y <= b.hi.y && b.lo.y <= a.hi.y && a.lo.z <= b.hi.z &&
-         b.lo.z <= a.hi.z;
-}
-
 }  // namespace
 
 std::vector<std::pair<int, int>> overlapping_boxes(const std::vector<Box>& boxes) {
@@ -69,7 +64,7 @@ std::vector<std::pair<int, int>> overlapping_boxes(const std::vector<Box>& boxes
       for (std::size_t b = a + 1; b < end; ++b) {
         const Box& first = boxes[entries[a].second];
         const Box& second = boxes[entries[b].second];
-        if (overlap(first, second) && key_of(glm::max(first.lo, second.lo)) == entries[begin].first)
+        if (boxes_overlap(first, second) && key_of(glm::max(first.lo, second.lo)) == entries[begin].first)
           pairs.emplace_back(entries[a].second, entries[b].second);  // entries sort by box within a cell
       }
     begin = end;
@@ -79,7 +74,7 @@ std::vector<std::pair<int, int>> overlapping_boxes(const std::vector<Box>& boxes
   for (int p : large) is_large[p] = 1;
   for (int p : large)
     for (int q = 0; q < n; ++q)
-      if (q != p && !(is_large[q] && q < p) && overlap(boxes[p], boxes[q])) pairs.emplace_back(std::min(p, q), std::max(p, q));
+      if (q != p && !(is_large[q] && q < p) && boxes_overlap(boxes[p], boxes[q])) pairs.emplace_back(std::min(p, q), std::max(p, q));
   std::sort(pairs.begin(), pairs.end());
   return pairs;
 }
