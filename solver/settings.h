@@ -21,6 +21,7 @@ namespace penumbra {
 enum class Transport { independent, mean, midpoint };
 enum class Reconstruction { gather, smooth };
 enum class LowerBound { sampled, zero };
+enum class ShaftCulling { on, off };
 
 struct SolverSettings {
   std::string oracle = "tebw";
@@ -38,6 +39,7 @@ struct SolverSettings {
   Reconstruction reconstruction = Reconstruction::gather;
   double gather_eps = 0.002;
   int gather_rays = 32;
+  ShaftCulling shaft_culling = ShaftCulling::on;
 };
 
 template <class Choice>
@@ -54,6 +56,10 @@ inline const std::vector<ChoiceName<Transport>>& choice_names(Transport) {
   static const std::vector<ChoiceName<Transport>> names{{Transport::independent, "independent"}, {Transport::mean, "mean"}, {Transport::midpoint, "midpoint"}};
   return names;
 }
+inline const std::vector<ChoiceName<ShaftCulling>>& choice_names(ShaftCulling) {
+  static const std::vector<ChoiceName<ShaftCulling>> names{{ShaftCulling::on, "on"}, {ShaftCulling::off, "off"}};
+  return names;
+}
 inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstruction) {
   static const std::vector<ChoiceName<Reconstruction>> names{{Reconstruction::gather, "gather"}, {Reconstruction::smooth, "smooth"}};
   return names;
@@ -61,7 +67,7 @@ inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstructio
 
 using SettingMember = std::variant<std::string SolverSettings::*, double SolverSettings::*, int SolverSettings::*,
                                    std::size_t SolverSettings::*, LowerBound SolverSettings::*, Transport SolverSettings::*,
-                                   Reconstruction SolverSettings::*>;
+                                   Reconstruction SolverSettings::*, ShaftCulling SolverSettings::*>;
 
 struct SolverSettingRow {
   const char* name;      // the option is --name; stats.json's "settings" key is name
@@ -114,6 +120,11 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
       {"gather-rays", &S::gather_rays,
        "shadow rays from each point toward each emitter, and toward each source patch of a gathered link its samples "
        "saw partly blocked; where they disagree, four times as many"},
+      {"shaft-culling", &S::shaft_culling,
+       "on: a link, or an element's penumbra weight toward an emitter, whose shaft (the hull of the two pieces of "
+       "surface) is found to hold no patch sees its source whole and casts no rays (Haines & Wallace 1994; each search "
+       "has a budget, and pairs that cannot split are searched only under a pair that did); off: rays for every one, "
+       "the brute force that tests compare against"},
   };
   return table;
 }

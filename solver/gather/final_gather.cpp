@@ -10,6 +10,10 @@
 namespace penumbra {
 namespace {
 
+// How far, relative to the scene, a point may lie off its leaf's plane and still count as one of its
+// points: above single precision's rounding of mesh vertices, below the rays' lift off the surface (1e-5).
+constexpr double kOnSurface = 1e-6;
+
 // How far inside an element's outline a point lies (negative outside), in the element's plane.
 double inside_margin(const Element& e, const Vec3& normal, const Vec3& point) {
   double margin = HUGE_VAL;
@@ -70,8 +74,10 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   std::vector<std::size_t> fill(gathered_begin_.begin(), gathered_begin_.end() - 1);
   for (std::size_t i = 0; i < solved_.links.size(); ++i) {
     const Link& l = solved_.links[i];
-    if (forward_gathered[i]) gathered_[fill[l.receiver->index]++] = {l.source, l.visible_fraction, is_emitter(*l.source)};
-    if (backward_gathered[i]) gathered_[fill[l.source->index]++] = {l.receiver, l.visible_fraction, is_emitter(*l.receiver)};
+    if (forward_gathered[i])
+      gathered_[fill[l.receiver->index]++] = {l.source, l.visible_fraction, is_emitter(*l.source), l.unoccluded};
+    if (backward_gathered[i])
+      gathered_[fill[l.source->index]++] = {l.receiver, l.visible_fraction, is_emitter(*l.receiver), l.unoccluded};
   }
 
   // The remainder pushed down to the leaves, scaled and reflected as the solve does, reconstructed smoothly.
@@ -154,14 +160,18 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
   const double distance = glm::length(towards_centre);
   const Vec3 point = distance > 0 ? point_on_outline + std::min(0.5 * distance, 1e-6 * scene_.size()) / distance * towards_centre
                                   : point_on_outline;
+  // A shaft holds the rays from its receiver's own points only: a probe off the surface traces as ever.
+  const bool on_leaf = inside_margin(leaf, p.normal, point) >= 0 &&
+                       std::abs(glm::dot(point - leaf.corners[0], p.normal)) <= kOnSurface * scene_.size();
   Rgb gathered(0.0);
   for (const Element* e = &leaf; e; e = e->parent) {
     for (std::size_t i = gathered_begin_[e->index]; i < gathered_begin_[e->index + 1]; ++i) {
       const GatheredSource& g = gathered_[i];
       const double f = point_to_polygon_form_factor(point, p.normal, g.source->corners, g.source->corner_count);
       if (f <= 0) continue;
-      // Rays only where the link may be occluded: toward emitters always, elsewhere where its samples saw a blocker.
-      const bool trace = solved_.visibility && (g.emitter || g.visible_fraction < 1);
+      // Rays only where the link may be occluded: where its shaft holds a patch, toward emitters always,
+      // elsewhere where its samples saw a blocker.
+      const bool trace = solved_.visibility && !(g.unoccluded && on_leaf) && (g.emitter || g.visible_fraction < 1);
       const double v = trace ? visible_fraction(point, p.normal, *g.source) : 1.0;
       gathered += f * v * solved_.radiosity[g.source->index];
     }

@@ -47,6 +47,7 @@ class FinalGather {
     const Element* source;
     float visible_fraction;  // of the link's own samples
     bool emitter;
+    bool unoccluded;         // the link's shaft holds no patch: every point of its receiver sees all of it
   };
   const Element& leaf_at(int patch, const Vec3& point) const;
   double visible_fraction(const Vec3& x, const Vec3& n, const Element& source) const;

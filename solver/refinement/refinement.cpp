@@ -140,9 +140,15 @@ Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementO
       settings_(settings),
       visibility_(visibility),
       progress_(progress),
-      budget_(budget) {
+      budget_(budget),
+      culls_shafts_(visibility && settings.shaft_culling == ShaftCulling::on) {
   min_area_ = effective_min_area(scene_, settings);
   touch_tolerance_ = 1e-7 * scene_.size();
+  // Corners that touch agree to rounding; rays resolve no finer than single precision, ~1e-7 of the scene.
+  shaft_tolerance_ = 1e-9 * scene_.size();
+  if (culls_shafts_) clusters_ = std::make_unique<ClusterTree>(scene_);
+  weight_emitter_traced_.assign(scene_.patches.size(), 0);
+  weight_occluder_.assign(scene_.patches.size(), 0);
   // Crossing matters only for what rays can see; without visibility no receiver is ever cut.
   touching_patches_.resize(scene_.patches.size());
   if (visibility_) {
@@ -215,6 +221,36 @@ double Refiner::brightness_of(const Element& e) const {
   return patch_brightness_.empty() ? 0.0 : patch_brightness_[e.patch];
 }
 
+std::size_t Refiner::weight_emitters_traced() const {
+  return static_cast<std::size_t>(std::count(weight_emitter_traced_.begin(), weight_emitter_traced_.end(), 1));
+}
+
+std::size_t Refiner::weight_occluders() const {
+  return static_cast<std::size_t>(std::count(weight_occluder_.begin(), weight_occluder_.end(), 1));
+}
+
+ShaftSearch Refiner::search_shaft_between(const Element& a, const Element& b, const std::vector<int>* within) const {
+  if (within && within->empty()) return {};
+  const Shaft shaft(a.corners, a.corner_count, scene_.patches[a.patch].normal, b.corners, b.corner_count,
+                    scene_.patches[b.patch].normal, visibility_->lift(), shaft_tolerance_);
+  return search_shaft(shaft, *clusters_, scene_, within);
+}
+
+// Whether the emitter's shaft to e holds no patch, so that its weight rays would all arrive; the patch
+// found in it is recorded for the effects line.
+bool Refiner::sees_emitter_whole(const Element& e, int emitter) {
+  int found = -1;
+  if (culls_shafts_) {
+    const ShaftSearch search = search_shaft_between(e, hierarchy_.root(emitter), nullptr);
+    if (search.nodes.empty()) return true;
+    found = search.found;
+  }
+  const std::lock_guard<std::mutex> lock(weight_stats_mutex_);
+  weight_emitter_traced_[emitter] = 1;
+  if (found >= 0) weight_occluder_[found] = 1;
+  return false;
+}
+
 // W-bar over the element (NOTES.md): W(x) = T Vx (1 - Vx) + 1, the maximum over emitters, bounded
 // over the element by its sampled maximum, or by 1 + T/4 where sampled Vx lie on both sides of 1/2.
 double Refiner::weight_bound(Element& e) {
@@ -224,13 +260,16 @@ double Refiner::weight_bound(Element& e) {
     SampleRng rng(mix_seed(e.key, 0x5EED));
     const auto points = stratified_unit_square(kWeightPoints, rng);
     double bound = 1;
+    bool traced = false;
     for (int emitter : emitters_) {
       if (emitter == e.patch) continue;
       const Patch& light = scene_.patches[emitter];
       bool below_half = false, above_half = false;
+      int whole = -1;  // whether the emitter's shaft to e is empty, found at the first point it can light
       for (const auto& [u, v] : points) {
         const Vec3 x = e.point(u, v);
         if (!can_light(light, x, n, touch_tolerance_)) continue;
+        if (whole < 0) whole = sees_emitter_whole(e, emitter);
         const auto targets_uv = stratified_unit_square(kWeightRaysPerPoint, rng);
         Vec3 from[kWeightRaysPerPoint], to[kWeightRaysPerPoint];
         bool visible[kWeightRaysPerPoint];
@@ -238,9 +277,13 @@ double Refiner::weight_bound(Element& e) {
           from[k] = x;
           const auto [a, b] = targets_uv[k];
           to[k] = polygon_point(light.corners, light.corner_count, a, b);
+          visible[k] = true;
         }
-        visibility_->visible(from, n, to, light.normal, kWeightRaysPerPoint, visible);
-        rays_ += kWeightRaysPerPoint;
+        if (!whole) {
+          visibility_->visible(from, n, to, light.normal, kWeightRaysPerPoint, visible);
+          rays_ += kWeightRaysPerPoint;
+          traced = true;
+        }
         const double vx = std::count(visible, visible + kWeightRaysPerPoint, true) /
                           static_cast<double>(kWeightRaysPerPoint);
         bound = std::max(bound, settings_.T * vx * (1 - vx) + 1);
@@ -248,6 +291,7 @@ double Refiner::weight_bound(Element& e) {
       }
       if (below_half && above_half) bound = std::max(bound, 1 + settings_.T / 4);
     }
+    if (traced) ++weight_elements_traced_;
     e.weight_bound = bound;
   });
   return e.weight_bound;
@@ -319,7 +363,7 @@ double Refiner::unsampled_kernel_range(const CentreView& view, const Vec3& from_
   return std::abs(exact_mean - view.sampled_mean);
 }
 
-Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching) {
+Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching, bool unoccluded) {
   const int n = settings_.samples;
   const Patch& pr = scene_.patches[r.patch];
   const Patch& ps = scene_.patches[s.patch];
@@ -336,7 +380,7 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching) {
     v.source_points[i] = s.point(suv[i].first, suv[i].second);
   }
   std::vector<char> visible(n, 1);
-  if (visibility_) {
+  if (visibility_ && !unoccluded) {
     for (int start = 0; start < n; start += 16) {
       const int count = std::min(16, n - start);
       bool batch[16];
@@ -430,7 +474,7 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching) {
 // is peaked, as between neighbours), while a second draw is not. Each ray joins a fresh receiver point
 // to a fresh source point; peaked pairs (touching, or too small to resolve) weigh each point by
 // Lambert's exact form factor to the other element, the others by the kernel.
-Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element& s, bool peaked) {
+Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element& s, bool peaked, bool unoccluded) {
   const int n = settings_.samples;
   const Patch& pr = scene_.patches[r.patch];
   const Patch& ps = scene_.patches[s.patch];
@@ -448,7 +492,7 @@ Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element&
       y[i] = s.point(suv[start + i].first, suv[start + i].second);
       visible[i] = true;
     }
-    if (visibility_) {
+    if (visibility_ && !unoccluded) {
       visibility_->visible(x, pr.normal, y, ps.normal, count, visible);
       rays_ += count;
     }
@@ -472,13 +516,18 @@ Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element&
   return e;
 }
 
-void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch) {
+void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch, const std::vector<int>* within) {
   const Vec3& nr = scene_.patches[r.patch].normal;
   const Vec3& ns = scene_.patches[s.patch].normal;
   const bool touching = may_touch && elements_touch(r, nr, s, ns, touch_tolerance_);
-  const Verdicts v = evaluate(r, s, touching);
   const bool r_splittable = r.area > min_area_ && r.depth < kMaxDepth;
   const bool s_splittable = s.area > min_area_ && s.depth < kMaxDepth;
+  // A pair searched from the root that neither element can split would pay a whole search (most often a
+  // long one, across the scene) to spare one link's rays: it is traced.
+  const bool searched = culls_shafts_ && (within || r_splittable || s_splittable);
+  const std::vector<int> shaft_nodes = searched ? search_shaft_between(r, s, within).nodes : std::vector<int>{};
+  const bool unoccluded = !visibility_ || (searched && shaft_nodes.empty());
+  const Verdicts v = evaluate(r, s, touching, unoccluded);
   // Where a surface cuts through a receiver, light may reach one side of the cut and not the other,
   // which samples cannot tell: such a receiver is split down to the minimum area (the source need
   // not be), lest light leak under a box or into a table leg.
@@ -494,10 +543,11 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
     if (split->is_leaf()) count_split();
     split->split();
     const auto refine_child = [&](int c, std::vector<Link>& links) {
+      const std::vector<int>* child_within = culls_shafts_ ? &shaft_nodes : nullptr;
       if (split == &r)
-        refine(*split->children[c], s, links, touching);
+        refine(*split->children[c], s, links, touching, child_within);
       else
-        refine(r, *split->children[c], links, touching);
+        refine(r, *split->children[c], links, touching, child_within);
     };
     if (r.depth + s.depth >= kParallelDepth) {
       for (int c = 0; c < 4; ++c) refine_child(c, out);
@@ -517,7 +567,7 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   double backward = v.backward_carries ? v.backward.form_factor : 0.0;
   double visible_fraction = v.visible_fraction;
   if (settings_.transport == Transport::independent) {
-    const Estimate fresh = independent_estimate(r, s, touching || !resolved);
+    const Estimate fresh = independent_estimate(r, s, touching || !resolved, unoccluded);
     forward = v.forward_carries ? fresh.forward : 0.0;
     backward = v.backward_carries ? fresh.backward : 0.0;
     visible_fraction = 0.5 * (visible_fraction + fresh.visible_fraction);
@@ -537,7 +587,7 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   count_link();
   out.push_back({&r, &s, std::clamp(forward, 0.0, 1.0), std::clamp(backward, 0.0, 1.0),
                  static_cast<float>(visible_fraction), static_cast<float>(v.forward_variation),
-                 static_cast<float>(v.backward_variation)});
+                 static_cast<float>(v.backward_variation), unoccluded});
 }
 
 std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightness) {
@@ -564,7 +614,7 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
     enable_flush_to_zero();
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       if (progress_ && progress_->cancelled()) throw Interrupted();
-      refine(hierarchy_.root(pairs[i].first), hierarchy_.root(pairs[i].second), per_pair[i], true);
+      refine(hierarchy_.root(pairs[i].first), hierarchy_.root(pairs[i].second), per_pair[i], true, nullptr);
       const std::size_t finished = ++done;
       if (progress_ && (finished % 64 == 0 || finished == pairs.size()))
         progress_->update("refine", static_cast<double>(finished), static_cast<double>(pairs.size()));
@@ -587,7 +637,7 @@ bool Refiner::refine_again(std::vector<Link>& links, const std::vector<double>& 
     enable_flush_to_zero();
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       if (progress_ && progress_->cancelled()) throw Interrupted();
-      refine(*links[i].receiver, *links[i].source, per_link[i], true);
+      refine(*links[i].receiver, *links[i].source, per_link[i], true, nullptr);
       if (per_link[i].size() != 1 || per_link[i][0].receiver != links[i].receiver ||
           per_link[i][0].source != links[i].source)
         split = true;

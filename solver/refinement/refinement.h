@@ -6,12 +6,16 @@
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include "solver/plan/effect_plan.h"
+#include "solver/hierarchy/cluster_tree.h"
 #include "solver/hierarchy/element_tree.h"
 #include "solver/progress.h"
 #include "solver/refinement/oracle.h"
+#include "solver/refinement/shaft.h"
 #include "solver/settings.h"
 #include "solver/refinement/visibility.h"
 
@@ -27,6 +31,9 @@ struct Link {
   // the final gather evaluates a link at each point where this, in units of light, is large.
   float variation;
   float reverse_variation;
+  // v(x,y) = 1 for every x of the receiver and y of the source, known without rays: the pair's shaft
+  // holds no patch, or nothing in the scene can occlude.
+  bool unoccluded;
 };
 
 // Thrown inside refinement when the link or memory budget is exceeded; the caller coarsens.
@@ -56,6 +63,11 @@ class Refiner {
   bool refine_again(std::vector<Link>& links, const std::vector<double>& element_brightness);
 
   std::uint64_t rays() const { return rays_.load(); }
+  // The penumbra weight's work: elements that cast weight rays, the emitters they cast them toward, and
+  // the patches found in those emitters' shafts (none where shaft culling is off).
+  std::size_t weight_elements_traced() const { return weight_elements_traced_.load(); }
+  std::size_t weight_emitters_traced() const;
+  std::size_t weight_occluders() const;
   double min_area() const { return min_area_; }
 
   // Kernel k(x,y) = cos(theta_x) cos(theta_y) / (pi r^2), without visibility; 0 behind either surface.
@@ -63,19 +75,24 @@ class Refiner {
 
  private:
   struct Verdicts;
-  // may_touch: the parent pair touched (pairs under a pair that does not touch never do).
-  void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch);
-  Verdicts evaluate(Element& r, Element& s, bool touching);
+  // may_touch: the parent pair touched (pairs under a pair that does not touch never do). within: where
+  // the parent pair's shaft may hold patches (null: not yet searched).
+  void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch, const std::vector<int>* within);
+  // The search for patches that may block rays between a and b (search_shaft, shaft.h).
+  ShaftSearch search_shaft_between(const Element& a, const Element& b, const std::vector<int>* within) const;
+  // unoccluded: every sample is visible, no ray is cast.
+  Verdicts evaluate(Element& r, Element& s, bool touching, bool unoccluded);
   struct Estimate {
     double forward = 0, backward = 0;  // F(r <- s), F(s <- r)
     double visible_fraction = 1;
   };
-  Estimate independent_estimate(const Element& r, const Element& s, bool peaked);
+  Estimate independent_estimate(const Element& r, const Element& s, bool peaked, bool unoccluded);
   struct CentreView;
   CentreView view_from_centre(const Element& from, const Vec3& from_normal, const Element& to, const Vec3& to_normal,
                               const std::vector<Vec3>& to_points) const;
   double unsampled_kernel_range(const CentreView& view, const Vec3& from_normal, const Element& to) const;
   double weight_bound(Element& e);
+  bool sees_emitter_whole(const Element& e, int emitter);
   bool is_crossed(Element& e);
   double brightness_of(const Element& e) const;
   void count_link();
@@ -94,6 +111,13 @@ class Refiner {
   double touch_tolerance_;
   std::vector<int> emitters_;
   std::vector<std::vector<int>> touching_patches_;  // per patch, the other patches that touch or cross it
+  bool culls_shafts_;                          // rays are traced and --shaft-culling is on
+  std::unique_ptr<ClusterTree> clusters_;      // the shafts' spatial index, where they are culled
+  double shaft_tolerance_;
+  std::mutex weight_stats_mutex_;
+  std::vector<char> weight_emitter_traced_;    // per patch, as counted by weight_emitters_traced()
+  std::vector<char> weight_occluder_;          // per patch, as counted by weight_occluders()
+  std::atomic<std::size_t> weight_elements_traced_{0};
   std::vector<double> patch_brightness_;
   const std::vector<double>* element_brightness_ = nullptr;
   std::atomic<std::uint64_t> rays_{0};

@@ -24,6 +24,8 @@ class VisibilityOracle {
   void visible(const Vec3* from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal,
                int count, bool* visible) const;
   std::uint64_t rays_cast() const { return rays_.load(std::memory_order_relaxed); }
+  // How far end points are lifted off their surfaces, in scene units: what a shaft must hold.
+  double lift() const { return kOffset * size_; }
 
  private:
   // Embree traces in float. Rays and triangles are handed over in the scene's own frame (centred on

@@ -1,5 +1,6 @@
 // Shaft culling against brute force: a shaft is called empty only where no segment between the two
-// lifted polygons meets the occluder and a search only where no patch meets the shaft.
+// lifted polygons meets the occluder, a search only where no patch meets the shaft, and culled bakes
+// agree with bakes that trace every ray.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -7,10 +8,15 @@
 #include <random>
 
 #include "solver/hierarchy/cluster_tree.h"
+#include "solver/pipeline.h"
 #include "solver/refinement/shaft.h"
+#include "tests/solver/test_scenes.h"
 
 namespace penumbra {
 namespace {
+
+using testing::load_example;
+using testing::settings_for;
 
 struct Polygon {
   std::array<Vec3, 4> corners{};
@@ -194,6 +200,52 @@ TEST(Shaft, PatchesThatTouchAreCulledUnlessTheyCanBlock) {
   const Polygon leg = polygon({{0.5, 0.2, 0.3}, {0.5, 0.3, 0.3}, {0.5, 0.3, -0.3}, {0.5, 0.2, -0.3}});  // faces -x
   const Polygon floor_beside_leg = polygon({{0.1, 0.1, 0}, {0.4, 0.1, 0}, {0.4, 0.4, 0}, {0.1, 0.4, 0}});
   EXPECT_TRUE(shaft_of(floor_beside_leg, leg, lift).may_meet(floor.corners, floor.count, floor.normal));
+}
+
+struct Bake {
+  SolverSettings settings;
+  Solution solution;
+};
+
+Bake bake(const Scene& scene, double eps, ShaftCulling culling) {
+  Bake b;
+  b.settings = settings_for("tebw", eps);
+  b.settings.shaft_culling = culling;
+  b.solution = solve_scene(scene, b.settings);
+  return b;
+}
+
+// Per patch, the area-weighted mean over its leaves and the mean over its gathered vertices.
+std::pair<std::vector<double>, std::vector<double>> patch_means(const Scene& scene, const Solution& s) {
+  std::vector<double> leaf_mean(scene.patches.size(), 0), area(scene.patches.size(), 0);
+  for (const Leaf& l : s.leaves) leaf_mean[l.patch] += l.area * max_channel(l.radiosity), area[l.patch] += l.area;
+  for (std::size_t p = 0; p < leaf_mean.size(); ++p) leaf_mean[p] /= area[p];
+  std::vector<double> vertex_mean(scene.patches.size(), 0), vertices(scene.patches.size(), 0);
+  for (std::size_t v = 0; v < s.mesh.positions.size(); ++v)
+    vertex_mean[s.mesh.vertex_patch[v]] += max_channel(s.mesh.radiosity[v]), ++vertices[s.mesh.vertex_patch[v]];
+  for (std::size_t p = 0; p < vertex_mean.size(); ++p) vertex_mean[p] /= vertices[p];
+  return {leaf_mean, vertex_mean};
+}
+
+// A culled bake traces no ray that the brute force finds blocked, so it makes the same links from the
+// same samples, and each patch's mean radiosity, over leaves and over gathered vertices, agrees: measured
+// the same bits on both scenes; 1e-4 leaves room for a sample whose single-precision ray grazes a wall
+// it only touches (one of a link's 16 samples moves one of ~1e5 links).
+TEST(Shaft, CulledBakesAgreeWithBruteForceWithFewerRays) {
+  for (const auto& [name, eps] : {std::pair<const char*, double>{"cornell", 0.1}, {"m4", 0.05}}) {
+    const Scene scene = load_example(name);
+    const Bake on = bake(scene, eps, ShaftCulling::on), off = bake(scene, eps, ShaftCulling::off);
+    const SolveStats &culled = on.solution.stats, &brute = off.solution.stats;
+    EXPECT_LT(culled.rays, brute.rays) << name;
+    EXPECT_LT(on.solution.gather_rays(), off.solution.gather_rays()) << name;
+    EXPECT_NEAR(static_cast<double>(culled.links), static_cast<double>(brute.links), 1e-3 * brute.links) << name;
+    const auto [on_leaves, on_vertices] = patch_means(scene, on.solution);
+    const auto [off_leaves, off_vertices] = patch_means(scene, off.solution);
+    for (std::size_t p = 0; p < scene.patches.size(); ++p) {
+      EXPECT_NEAR(on_leaves[p], off_leaves[p], 1e-4 * off_leaves[p]) << name << " patch " << p;
+      EXPECT_NEAR(on_vertices[p], off_vertices[p], 1e-4 * off_vertices[p]) << name << " patch " << p;
+    }
+  }
 }
 
 }  // namespace
