@@ -92,6 +92,7 @@ int run_bake(const BakeOptions& o) {
   Solution solution = solve_scene(scene, settings, &progress, &plan);
   solution.stats.seconds.load = load_seconds;
   for (const std::string& note : plan.notes) progress.note(note);
+  progress.note(effects_per_link_note(solution.stats, plan, settings));
 
   progress.update("write", 0, 1);
   const auto write_start = Clock::now();

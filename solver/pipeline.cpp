@@ -45,7 +45,20 @@ struct Refined {
   std::vector<Link> links;
   SolveResult solve;
   std::uint64_t rays = 0;
+  std::size_t weight_elements_traced = 0, weight_emitters_traced = 0, weight_occluders = 0;
 };
+
+// 5480 as "5,480".
+std::string grouped(std::size_t n) {
+  std::string digits = std::to_string(n), out;
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  return out;
+}
+
+std::string counted(std::size_t n, const char* noun) { return fmt::format("{} {}{}", grouped(n), noun, n == 1 ? "" : "s"); }
 
 Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, const EffectPlan& plan,
                          const RefinementOracle& oracle, const VisibilityOracle* visibility,
@@ -78,6 +91,9 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
     stats.seconds.solve += seconds_since(start);
   }
   out.rays = refiner.rays();
+  out.weight_elements_traced = refiner.weight_elements_traced();
+  out.weight_emitters_traced = refiner.weight_emitters_traced();
+  out.weight_occluders = refiner.weight_occluders();
   return out;
 }
 
@@ -94,6 +110,17 @@ void validate_settings(const SolverSettings& s) {
   if (s.max_iterations < 1) throw OptionError(fmt::format("--max-iterations {} must be positive", s.max_iterations));
   if (!(s.gather_eps > 0) || !std::isfinite(s.gather_eps)) throw OptionError(fmt::format("--gather-eps {} must be a positive number", s.gather_eps));
   if (s.gather_rays < 1 || s.gather_rays > 4096) throw OptionError(fmt::format("--gather-rays {} must be in 1..4096", s.gather_rays));
+}
+
+std::string effects_per_link_note(const SolveStats& stats, const EffectPlan& plan, const SolverSettings& settings) {
+  if (!plan.trace_visibility) return fmt::format("visibility: none of {} needs rays (nothing can occlude)", counted(stats.links, "link"));
+  std::string note = settings.shaft_culling == ShaftCulling::on
+                         ? fmt::format("visibility: {} of {} need rays (the rest have empty shafts)", grouped(stats.links_traced), counted(stats.links, "link"))
+                         : fmt::format("visibility: all {} need rays (--shaft-culling off)", counted(stats.links, "link"));
+  if (!plan.weight_penumbrae) return note;
+  note += fmt::format("; weighting: {}", counted(stats.weight_emitters_traced, "emitter"));
+  if (settings.shaft_culling == ShaftCulling::on) note += fmt::format(", {}", counted(stats.weight_occluders, "occluder"));
+  return note + fmt::format(" (rays from {})", counted(stats.weight_elements_traced, "element"));
 }
 
 void resolve_memory_budget(SolverSettings& settings) {
@@ -160,7 +187,11 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
                                       refined.solve.iterations, refined.solve.residual));
   stats.eps = attempt.eps;
   stats.links = refined.links.size();
+  for (const Link& l : refined.links) ++(l.unoccluded ? stats.links_unoccluded : stats.links_traced);
   stats.rays = refined.rays;
+  stats.weight_elements_traced = refined.weight_elements_traced;
+  stats.weight_emitters_traced = refined.weight_emitters_traced;
+  stats.weight_occluders = refined.weight_occluders;
   stats.iterations = refined.solve.iterations;
   stats.residual = refined.solve.residual;
 

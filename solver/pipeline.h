@@ -1,6 +1,8 @@
 // The whole solver in one call: scene -> effect plan -> hierarchy and links -> solution.
 #pragma once
 
+#include <string>
+
 #include "solver/plan/effect_plan.h"
 #include "solver/progress.h"
 #include "solver/settings.h"
@@ -14,6 +16,10 @@ Solution solve_scene(const Scene& scene, const SolverSettings& settings, Progres
                      EffectPlan* plan_out = nullptr);
 
 void validate_settings(const SolverSettings& settings);
+
+// The effect plan counted per link, a line for the bake to print: how many links need rays, and what
+// the penumbra weight traces toward ("visibility: 212 of 5,480 links need rays ...; weighting: ...").
+std::string effects_per_link_note(const SolveStats& stats, const EffectPlan& plan, const SolverSettings& settings);
 
 // --memory-budget 0 made automatic: the MiB of automatic_memory_budget_mib() (solver/memory/memory.h).
 void resolve_memory_budget(SolverSettings& settings);

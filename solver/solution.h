@@ -31,6 +31,11 @@ struct SolveStats {
   std::size_t patches = 0, elements = 0, leaves = 0, links = 0;
   std::uint64_t rays = 0;
   std::size_t gathered_links = 0;  // link directions the final gather evaluates at each point
+  // Per link, what visibility it needs: rays (its shaft was not found empty), or none (v = 1 exactly).
+  std::size_t links_traced = 0, links_unoccluded = 0;
+  // The penumbra weight: elements that cast its rays, the emitters they cast them toward, and the
+  // patches found in those emitters' shafts (0 where shaft culling is off).
+  std::size_t weight_elements_traced = 0, weight_emitters_traced = 0, weight_occluders = 0;
   int iterations = 0;
   double residual = 0;          // bound on the relative error left by stopping: |dB|*rho/(1-rho)/|B|
   PhaseSeconds seconds;

@@ -204,6 +204,7 @@ TEST(Shaft, PatchesThatTouchAreCulledUnlessTheyCanBlock) {
 
 struct Bake {
   SolverSettings settings;
+  EffectPlan plan;
   Solution solution;
 };
 
@@ -211,8 +212,15 @@ Bake bake(const Scene& scene, double eps, ShaftCulling culling) {
   Bake b;
   b.settings = settings_for("tebw", eps);
   b.settings.shaft_culling = culling;
-  b.solution = solve_scene(scene, b.settings);
+  b.solution = solve_scene(scene, b.settings, nullptr, &b.plan);
   return b;
+}
+
+// 5480 as "5,480", as the effects line writes counts.
+std::string with_commas(std::size_t n) {
+  std::string digits = std::to_string(n);
+  for (int i = static_cast<int>(digits.size()) - 3; i > 0; i -= 3) digits.insert(static_cast<std::size_t>(i), ",");
+  return digits;
 }
 
 // Per patch, the area-weighted mean over its leaves and the mean over its gathered vertices.
@@ -245,7 +253,35 @@ TEST(Shaft, CulledBakesAgreeWithBruteForceWithFewerRays) {
       EXPECT_NEAR(on_leaves[p], off_leaves[p], 1e-4 * off_leaves[p]) << name << " patch " << p;
       EXPECT_NEAR(on_vertices[p], off_vertices[p], 1e-4 * off_vertices[p]) << name << " patch " << p;
     }
+    // Every link is counted once; only culling finds empty shafts, and occluders in the light's.
+    for (const SolveStats* s : {&culled, &brute}) {
+      EXPECT_EQ(s->links_traced + s->links_unoccluded, s->links) << name;
+      EXPECT_EQ(s->weight_emitters_traced, 1u) << name;  // one light
+      EXPECT_GT(s->weight_elements_traced, 0u) << name;
+    }
+    EXPECT_GT(culled.links_unoccluded, 0u) << name;
+    EXPECT_GT(culled.weight_occluders, 0u) << name;
+    EXPECT_EQ(brute.links_unoccluded, 0u) << name;
+    EXPECT_EQ(brute.weight_occluders, 0u) << name;
+    const std::string culled_note = effects_per_link_note(culled, on.plan, on.settings);
+    EXPECT_EQ(culled_note.rfind("visibility: " + with_commas(culled.links_traced) + " of " + with_commas(culled.links) +
+                                    " links need rays (the rest have empty shafts); weighting: 1 emitter, ", 0),
+              0u) << culled_note;
+    const std::string brute_note = effects_per_link_note(brute, off.plan, off.settings);
+    EXPECT_EQ(brute_note.rfind("visibility: all " + with_commas(brute.links) + " links need rays (--shaft-culling off); "
+                               "weighting: 1 emitter (rays from ", 0),
+              0u) << brute_note;
   }
+}
+
+// Where nothing can occlude, every link is seen whole and no ray is cast.
+TEST(Shaft, NoRaysWhereNothingCanOcclude) {
+  const Bake m1 = bake(load_example("m1"), 0.01, ShaftCulling::on);
+  EXPECT_GT(m1.solution.stats.links, 0u);
+  EXPECT_EQ(m1.solution.stats.links_unoccluded, m1.solution.stats.links);
+  EXPECT_EQ(m1.solution.stats.rays, 0u);
+  EXPECT_EQ(effects_per_link_note(m1.solution.stats, m1.plan, m1.settings),
+            "visibility: none of " + with_commas(m1.solution.stats.links) + " links needs rays (nothing can occlude)");
 }
 
 }  // namespace
