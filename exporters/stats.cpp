@@ -41,6 +41,7 @@ nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan, cons
       {"elements", s.elements},
       {"leaves", s.leaves},
       {"links", s.links},
+      {"cluster_links", s.cluster_links},
       {"rays", s.rays},
       {"iterations", s.iterations},
       {"residual", s.residual},

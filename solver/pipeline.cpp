@@ -43,19 +43,20 @@ std::vector<double> relative_brightness(const std::vector<Rgb>& radiosity, doubl
 struct Refined {
   std::unique_ptr<Hierarchy> hierarchy;
   std::vector<Link> links;
+  std::size_t cluster_links = 0;
   SolveResult solve;
   std::uint64_t rays = 0;
 };
 
 Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, const EffectPlan& plan,
-                         const RefinementOracle& oracle, const VisibilityOracle* visibility,
+                         const RefinementOracle& oracle, const VisibilityOracle* visibility, const ClusterTree* clusters,
                          ProgressObserver* progress, SolveStats& stats) {
   Refined out;
   out.hierarchy = std::make_unique<Hierarchy>(scene);
   // A budget beyond what bytes can count is no budget.
   const std::size_t budget_bytes = settings.memory_budget_mb > (SIZE_MAX >> 20) ? 0 : settings.memory_budget_mb << 20;
   RefinementBudget budget{settings.max_links, budget_bytes};
-  Refiner refiner(*out.hierarchy, plan, oracle, settings, visibility, progress, budget);
+  Refiner refiner(*out.hierarchy, plan, oracle, settings, visibility, progress, budget, clusters);
   double brightest = 0;
   std::vector<double> patch_brightness;
   for (const Patch& p : scene.patches) brightest = std::max(brightest, max_channel(scene.material_of(p).emission));
@@ -65,7 +66,10 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
   out.links = refiner.refine_all(patch_brightness);
   stats.seconds.refine += seconds_since(start);
   start = Clock::now();
-  out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress);
+  std::unique_ptr<ClusterTransfer> cluster_transfer;
+  if (clusters) cluster_transfer = std::make_unique<ClusterTransfer>(scene, *clusters, refiner.cluster_links());
+  out.cluster_links = refiner.cluster_links().size();
+  out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress, cluster_transfer.get());
   stats.seconds.solve += seconds_since(start);
   // Brightness-driven refinement (BF) repeats once the sources' radiosity is known.
   for (int round = 0; oracle.brightness_driven() && round < 3; ++round) {
@@ -74,7 +78,7 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
     stats.seconds.refine += seconds_since(start);
     if (!split) break;
     start = Clock::now();
-    out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress);
+    out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress, cluster_transfer.get());
     stats.seconds.solve += seconds_since(start);
   }
   out.rays = refiner.rays();
@@ -126,6 +130,8 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   if (plan_out) *plan_out = plan;
   std::unique_ptr<VisibilityOracle> visibility;
   if (plan.trace_visibility) visibility = std::make_unique<VisibilityOracle>(scene);
+  std::unique_ptr<ClusterTree> clusters;
+  if (settings.clusters == Clustering::on) clusters = std::make_unique<ClusterTree>(scene);
   stats.seconds.plan = seconds_since(start);
 
   // Over budget, refine again coarser: twice the Feps and four times the minimum area (touching
@@ -137,7 +143,7 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   Refined refined;
   for (;;) {
     try {
-      refined = refine_and_solve(scene, attempt, plan, *oracle, visibility.get(), progress, stats);
+      refined = refine_and_solve(scene, attempt, plan, *oracle, visibility.get(), clusters.get(), progress, stats);
       break;
     } catch (const BudgetExceeded& exceeded) {
       if (attempt.min_area > largest_patch && exceeded.memory)
@@ -160,6 +166,7 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
                                       refined.solve.iterations, refined.solve.residual));
   stats.eps = attempt.eps;
   stats.links = refined.links.size();
+  stats.cluster_links = refined.cluster_links;
   stats.rays = refined.rays;
   stats.iterations = refined.solve.iterations;
   stats.residual = refined.solve.residual;
@@ -182,7 +189,8 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   if (settings.reconstruction == Reconstruction::gather) {
     const auto gather_start = Clock::now();
     SolvedHierarchy solved{std::move(refined.hierarchy), std::move(refined.links), std::move(refined.solve.radiosity),
-                           std::move(refined.solve.leaf_scale), std::move(visibility)};
+                           std::move(refined.solve.leaf_scale), std::move(refined.solve.cluster_irradiance),
+                           std::move(visibility)};
     solution.gather = std::make_shared<const FinalGather>(scene, std::move(solved), settings);
     stats.gathered_links = solution.gather->gathered_links();
     // Vertex colours are gathered too, so that every output shows the same values; at the position

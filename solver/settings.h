@@ -21,6 +21,7 @@ namespace penumbra {
 enum class Transport { independent, mean, midpoint };
 enum class Reconstruction { gather, smooth };
 enum class LowerBound { sampled, zero };
+enum class Clustering { on, off };
 
 struct SolverSettings {
   std::string oracle = "tebw";
@@ -38,6 +39,7 @@ struct SolverSettings {
   Reconstruction reconstruction = Reconstruction::gather;
   double gather_eps = 0.002;
   int gather_rays = 32;
+  Clustering clusters = Clustering::on;
 };
 
 template <class Choice>
@@ -54,6 +56,10 @@ inline const std::vector<ChoiceName<Transport>>& choice_names(Transport) {
   static const std::vector<ChoiceName<Transport>> names{{Transport::independent, "independent"}, {Transport::mean, "mean"}, {Transport::midpoint, "midpoint"}};
   return names;
 }
+inline const std::vector<ChoiceName<Clustering>>& choice_names(Clustering) {
+  static const std::vector<ChoiceName<Clustering>> names{{Clustering::on, "on"}, {Clustering::off, "off"}};
+  return names;
+}
 inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstruction) {
   static const std::vector<ChoiceName<Reconstruction>> names{{Reconstruction::gather, "gather"}, {Reconstruction::smooth, "smooth"}};
   return names;
@@ -61,7 +67,7 @@ inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstructio
 
 using SettingMember = std::variant<std::string SolverSettings::*, double SolverSettings::*, int SolverSettings::*,
                                    std::size_t SolverSettings::*, LowerBound SolverSettings::*, Transport SolverSettings::*,
-                                   Reconstruction SolverSettings::*>;
+                                   Reconstruction SolverSettings::*, Clustering SolverSettings::*>;
 
 struct SolverSettingRow {
   const char* name;      // the option is --name; stats.json's "settings" key is name
@@ -114,6 +120,10 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
       {"gather-rays", &S::gather_rays,
        "shadow rays from each point toward each emitter, and toward each source patch of a gathered link its samples "
        "saw partly blocked; where they disagree, four times as many"},
+      {"clusters", &S::clusters,
+       "on: refinement starts from a hierarchy of clusters over the patches, and groups of surfaces far enough apart "
+       "that no point of one can see more than Feps of the other's area (A/(π d²)) exchange light through one cluster "
+       "link instead of a link per pair of patches; off: every facing pair of patches is refined (n² pairs)"},
   };
   return table;
 }

@@ -31,6 +31,7 @@ struct SolveStats {
   std::size_t patches = 0, elements = 0, leaves = 0, links = 0;
   std::uint64_t rays = 0;
   std::size_t gathered_links = 0;  // link directions the final gather evaluates at each point
+  std::size_t cluster_links = 0;   // links through clusters (--clusters), beside the element links
   int iterations = 0;
   double residual = 0;          // bound on the relative error left by stopping: |dB|*rho/(1-rho)/|B|
   PhaseSeconds seconds;

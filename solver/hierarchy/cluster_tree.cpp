@@ -24,6 +24,15 @@ ClusterTree::ClusterTree(const Scene& scene) : scene_(scene) {
   std::vector<Vec3> centroids(n);
   for (int p = 0; p < n; ++p) centroids[p] = scene.patches[p].centroid();
   build(0, n, -1, centroids);
+  area_before_.resize(n + 1, 0.0);
+  for (int i = 0; i < n; ++i) area_before_[i + 1] = area_before_[i] + scene.patches[patches_[i]].area;
+}
+
+int ClusterTree::patch_at(int n, double t) const {
+  const ClusterNode& node = nodes_[n];
+  const double target = area_before_[node.first] + t * node.area;
+  const auto begin = area_before_.begin() + node.first + 1, end = area_before_.begin() + node.first + node.count;
+  return patches_[std::upper_bound(begin, end, target) - area_before_.begin() - 1];
 }
 
 int ClusterTree::build(int first, int count, int parent, std::vector<Vec3>& centroids) {
@@ -41,7 +50,9 @@ int ClusterTree::build(int first, int count, int parent, std::vector<Vec3>& cent
       node.box.lo = glm::min(node.box.lo, b.lo);
       node.box.hi = glm::max(node.box.hi, b.hi);
       node.area += p.area;
+      node.centroid += p.area * centroids[patches_[i]];
     }
+    node.centroid = node.area > 0 ? node.centroid / node.area : 0.5 * (node.box.lo + node.box.hi);
     node.centre = 0.5 * (node.box.lo + node.box.hi);
     node.radius = 0.5 * glm::length(node.box.hi - node.box.lo);
   }

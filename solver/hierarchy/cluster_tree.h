@@ -16,6 +16,7 @@ struct ClusterNode {
   Vec3 centre{0.0};      // of the box
   double radius = 0;     // half the box's diagonal: a sphere about centre that holds every patch
   double area = 0;       // of its patches
+  Vec3 centroid{0.0};    // of its patches, area-weighted: where a far receiver sees its light come from
   int first = 0;         // its patches are ClusterTree::patches()[first, first + count)
   int count = 0;
   int children[2] = {-1, -1};  // node indices; -1 for a leaf, which holds exactly one patch
@@ -34,6 +35,8 @@ class ClusterTree {
   const ClusterNode& node(int n) const { return nodes_[n]; }
   const std::vector<int>& patches() const { return patches_; }  // in tree order
   int leaf_of(int patch) const { return leaf_of_[patch]; }
+  // The patch under node n at area fraction t in [0, 1) of the node's area: area-weighted sampling.
+  int patch_at(int n, double t) const;
 
   // Calls visit(patch) for every patch whose box overlaps `box` (closed boxes), in tree order.
   template <class Visit>
@@ -61,6 +64,7 @@ class ClusterTree {
   std::vector<ClusterNode> nodes_;
   std::vector<int> patches_;
   std::vector<int> leaf_of_;
+  std::vector<double> area_before_;  // per position in patches_: the area of the patches before it
 };
 
 // The box of a patch's corners.

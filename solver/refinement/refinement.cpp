@@ -103,6 +103,25 @@ double effective_min_area(const Scene& scene, const SolverSettings& settings) {
   return 1e-5 * total_area;
 }
 
+namespace {
+
+// Patches p and q face each other and light can pass between them.
+bool facing_pair(const Scene& scene, int p, int q, double tolerance) {
+  if (!EffectPlan::light_passes_on(scene, p, q) && !EffectPlan::light_passes_on(scene, q, p)) return false;
+  return in_front(scene.patches[q], scene.patches[p], tolerance) && in_front(scene.patches[p], scene.patches[q], tolerance);
+}
+
+// Every corner of the box lies on or behind the patch's plane: the patch neither sees nor lights what is inside.
+bool box_behind(const Box& box, const Patch& patch, double tolerance) {
+  for (int corner = 0; corner < 8; ++corner) {
+    const Vec3 c((corner & 1) ? box.hi.x : box.lo.x, (corner & 2) ? box.hi.y : box.lo.y, (corner & 4) ? box.hi.z : box.lo.z);
+    if (glm::dot(c - patch.corners[0], patch.normal) > tolerance) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 std::vector<std::pair<int, int>> initial_pairs(const Scene& scene, std::size_t max_pairs) {
   const double tolerance = 1e-9 * scene.size();
   std::vector<std::pair<int, int>> pairs;
@@ -110,10 +129,7 @@ std::vector<std::pair<int, int>> initial_pairs(const Scene& scene, std::size_t m
   for (int p = 0; p < n; ++p)
     for (int q = p + 1; q < n; ++q) {
       if (pairs.size() > max_pairs) return pairs;
-      if (!EffectPlan::light_passes_on(scene, p, q) && !EffectPlan::light_passes_on(scene, q, p)) continue;
-      if (in_front(scene.patches[q], scene.patches[p], tolerance) &&
-          in_front(scene.patches[p], scene.patches[q], tolerance))
-        pairs.emplace_back(p, q);
+      if (facing_pair(scene, p, q, tolerance)) pairs.emplace_back(p, q);
     }
   return pairs;
 }
@@ -132,7 +148,7 @@ struct Refiner::Verdicts {
 
 Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementOracle& oracle,
                  const SolverSettings& settings, const VisibilityOracle* visibility,
-                 ProgressObserver* progress, RefinementBudget budget)
+                 ProgressObserver* progress, RefinementBudget budget, const ClusterTree* clusters)
     : hierarchy_(hierarchy),
       scene_(hierarchy.scene()),
       plan_(plan),
@@ -140,7 +156,8 @@ Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementO
       settings_(settings),
       visibility_(visibility),
       progress_(progress),
-      budget_(budget) {
+      budget_(budget),
+      clusters_(clusters) {
   min_area_ = effective_min_area(scene_, settings);
   touch_tolerance_ = 1e-7 * scene_.size();
   // Crossing matters only for what rays can see; without visibility no receiver is ever cut.
@@ -551,13 +568,30 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
                                 : budget_.max_bytes > without_pairs
                                     ? (budget_.max_bytes - without_pairs) / (kBytesPerPair + kBytesPerLink)
                                     : 0;
-  const auto pairs = initial_pairs(scene_, max_pairs);
-  if (pairs.size() > max_pairs)
+  cluster_links_.clear();
+  std::vector<std::pair<int, int>> pairs;
+  if (clusters_ && clusters_->nodes().size() > 1) {
+    descend(ClusterTree::kRoot, ClusterTree::kRoot, pairs, max_pairs);
+    // In the patches' order, as without clusters: the same pairs refine to the same links in the same order.
+    std::sort(pairs.begin(), pairs.end());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_links_.size(), 64), [&](const auto& range) {
+      enable_flush_to_zero();
+      for (std::size_t i = range.begin(); i != range.end(); ++i)
+        cluster_links_[i].visible_fraction = cluster_visible_fraction(cluster_links_[i]);
+    });
+    // Links that every ray saw blocked carry nothing.
+    cluster_links_.erase(std::remove_if(cluster_links_.begin(), cluster_links_.end(),
+                                        [](const ClusterLink& l) { return !(l.visible_fraction > 0); }),
+                         cluster_links_.end());
+  } else {
+    pairs = initial_pairs(scene_, max_pairs);
+  }
+  if (pairs.size() + cluster_links_.size() > max_pairs)
     throw MemoryBudgetError(fmt::format(
-        "{} patches make more than {} facing pairs: with a link each, they need more than the memory budget of {} MiB "
+        "{} patches make more than {} facing pairs and cluster links: with a link each, they need more than the memory budget of {} MiB "
         "(--memory-budget) before any subdivision",
         patches, max_pairs, budget_.max_bytes >> 20));
-  pair_count_ = pairs.size();
+  pair_count_ = pairs.size() + cluster_links_.size();
   std::vector<std::vector<Link>> per_pair(pairs.size());
   std::atomic<std::size_t> done{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pairs.size(), 1), [&](const auto& range) {
@@ -576,6 +610,79 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
   links.reserve(total);
   for (auto& batch : per_pair) links.insert(links.end(), batch.begin(), batch.end());
   return links;
+}
+
+void Refiner::descend(int x, int y, std::vector<std::pair<int, int>>& pairs, std::size_t max_pairs) {
+  if (pairs.size() + cluster_links_.size() > max_pairs) return;
+  const ClusterTree& tree = *clusters_;
+  const ClusterNode& nx = tree.node(x);
+  const ClusterNode& ny = tree.node(y);
+  if (x == y) {
+    if (nx.is_leaf()) return;
+    const int c0 = nx.children[0], c1 = nx.children[1];
+    descend(c0, c0, pairs, max_pairs);
+    descend(c1, c1, pairs, max_pairs);
+    descend(c0, c1, pairs, max_pairs);
+    return;
+  }
+  const double tolerance = 1e-9 * scene_.size();
+  if (nx.is_leaf() && ny.is_leaf()) {
+    const int p = tree.patches()[nx.first], q = tree.patches()[ny.first];
+    if (facing_pair(scene_, std::min(p, q), std::max(p, q), tolerance)) pairs.emplace_back(std::min(p, q), std::max(p, q));
+    return;
+  }
+  if (nx.is_leaf() && box_behind(ny.box, scene_.patches[tree.patches()[nx.first]], tolerance)) return;
+  if (ny.is_leaf() && box_behind(nx.box, scene_.patches[tree.patches()[ny.first]], tolerance)) return;
+  // No point of one end can see more than A/(pi d^2) of the other, d the gap between their spheres:
+  // where that is at most Feps both ways, so is what the link's approximation can get wrong.
+  const double gap = glm::length(nx.centre - ny.centre) - nx.radius - ny.radius;
+  if (gap > 0 && std::max(nx.area, ny.area) / (M_PI * gap * gap) <= settings_.eps) {
+    cluster_links_.push_back({x, y, 1.0f});
+    return;
+  }
+  // Open the larger cluster; patches are refined below as element trees, never split here.
+  const bool open_x = !nx.is_leaf() && (ny.is_leaf() || nx.radius >= ny.radius);
+  if (open_x) {
+    descend(nx.children[0], y, pairs, max_pairs);
+    descend(nx.children[1], y, pairs, max_pairs);
+  } else {
+    descend(x, ny.children[0], pairs, max_pairs);
+    descend(x, ny.children[1], pairs, max_pairs);
+  }
+}
+
+// The share of stratified rays between points of the two ends that arrive, each end's points drawn
+// over its patches by area; only rays between points that face each other count.
+float Refiner::cluster_visible_fraction(const ClusterLink& link) {
+  if (!visibility_) return 1.0f;
+  const ClusterTree& tree = *clusters_;
+  const int n = settings_.samples;
+  SampleRng rng(mix_seed(static_cast<std::uint64_t>(link.a), static_cast<std::uint64_t>(link.b) ^ 0xC1u));
+  const auto pick_a = stratified_unit_square(n, rng);
+  const auto pick_b = stratified_unit_square(n, rng);
+  int seen = 0, facing = 0;
+  for (int start = 0; start < n; start += 16) {
+    const int count = std::min(16, n - start);
+    Vec3 from[16], to[16], from_normals[16], to_normals[16];
+    bool visible[16];
+    for (int i = 0; i < count; ++i) {
+      const Patch& pa = scene_.patches[tree.patch_at(link.a, pick_a[start + i].first)];
+      const Patch& pb = scene_.patches[tree.patch_at(link.b, pick_b[start + i].first)];
+      from[i] = polygon_point(pa.corners, pa.corner_count, pick_a[start + i].second, rng.uniform());
+      to[i] = polygon_point(pb.corners, pb.corner_count, pick_b[start + i].second, rng.uniform());
+      from_normals[i] = pa.normal;
+      to_normals[i] = pb.normal;
+    }
+    visibility_->visible(from, from_normals, to, to_normals, count, visible);
+    for (int i = 0; i < count; ++i) {
+      const Vec3 d = to[i] - from[i];
+      if (glm::dot(d, from_normals[i]) <= 0 || glm::dot(d, to_normals[i]) >= 0) continue;
+      ++facing;
+      seen += visible[i];
+    }
+  }
+  rays_ += static_cast<std::uint64_t>(n);
+  return facing > 0 ? static_cast<float>(seen) / static_cast<float>(facing) : 0.0f;
 }
 
 bool Refiner::refine_again(std::vector<Link>& links, const std::vector<double>& element_brightness) {

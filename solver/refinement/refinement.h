@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "solver/plan/effect_plan.h"
+#include "solver/hierarchy/cluster_tree.h"
 #include "solver/hierarchy/element_tree.h"
 #include "solver/progress.h"
 #include "solver/refinement/oracle.h"
@@ -29,6 +30,14 @@ struct Link {
   float reverse_variation;
 };
 
+// Light exchanged both ways between two nodes of the cluster tree, at least one of them a cluster:
+// every patch under one end gathers from the other as from a point source with its surfaces'
+// directional intensity (solver/solve/cluster_transfer.h).
+struct ClusterLink {
+  int a, b;                  // ClusterTree node indices
+  float visible_fraction;    // of its sample rays between the two ends' surfaces
+};
+
 // Thrown inside refinement when the link or memory budget is exceeded; the caller coarsens.
 struct BudgetExceeded {
   bool memory = false;  // the memory budget, not the link budget
@@ -46,12 +55,15 @@ class Refiner {
  public:
   // brightness: per patch, the largest channel of its current radiosity relative to the brightest
   // emitter (only the BF oracle reads it). visibility may be null when the plan traces no rays.
+  // clusters: where given, refinement starts from its root (settings.clusters), else from every pair of patches.
   Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementOracle& oracle,
           const SolverSettings& settings, const VisibilityOracle* visibility, ProgressObserver* progress,
-          RefinementBudget budget = {});
+          RefinementBudget budget = {}, const ClusterTree* clusters = nullptr);
 
-  // Links from every facing pair of patches, in a fixed order.
+  // Links from every facing pair of patches that no cluster link serves, in a fixed order.
   std::vector<Link> refine_all(const std::vector<double>& patch_brightness);
+  // The cluster links of the last refine_all, in a fixed order.
+  const std::vector<ClusterLink>& cluster_links() const { return cluster_links_; }
   // Refines existing links again with new brightness (BF); returns whether any link was split.
   bool refine_again(std::vector<Link>& links, const std::vector<double>& element_brightness);
 
@@ -63,6 +75,10 @@ class Refiner {
 
  private:
   struct Verdicts;
+  // From cluster nodes x and y down: cluster links where both ends are far enough apart, else the
+  // facing patch pairs under them.
+  void descend(int x, int y, std::vector<std::pair<int, int>>& pairs, std::size_t max_pairs);
+  float cluster_visible_fraction(const ClusterLink& link);
   // may_touch: the parent pair touched (pairs under a pair that does not touch never do).
   void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch);
   Verdicts evaluate(Element& r, Element& s, bool touching);
@@ -99,7 +115,9 @@ class Refiner {
   std::atomic<std::uint64_t> rays_{0};
   std::atomic<std::size_t> link_count_{0};
   std::atomic<std::size_t> element_count_{0};
-  std::size_t pair_count_ = 0;  // initial pairs of the current refinement, for the memory estimate
+  std::size_t pair_count_ = 0;  // initial pairs and cluster links of the current refinement, for the memory estimate
+  const ClusterTree* clusters_;
+  std::vector<ClusterLink> cluster_links_;
 };
 
 // The minimum element area in force: settings.min_area, or 1e-5 of the scene's total area when 0.

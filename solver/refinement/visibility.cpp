@@ -78,6 +78,13 @@ VisibilityOracle::~VisibilityOracle() {
 
 void VisibilityOracle::visible(const Vec3* from, const Vec3& from_normal, const Vec3* to,
                                const Vec3& to_normal, int count, bool* visible) const {
+  Vec3 from_normals[16], to_normals[16];
+  for (int i = 0; i < count; ++i) from_normals[i] = from_normal, to_normals[i] = to_normal;
+  this->visible(from, from_normals, to, to_normals, count, visible);
+}
+
+void VisibilityOracle::visible(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
+                               int count, bool* visible) const {
   alignas(64) RTCRay16 rays;
   alignas(64) int valid[16];
   for (int i = 0; i < 16; ++i) {
@@ -92,8 +99,8 @@ void VisibilityOracle::visible(const Vec3* from, const Vec3& from_normal, const 
       rays.mask[i] = rays.id[i] = rays.flags[i] = 0;
       continue;
     }
-    const Vec3 origin = to_local(from[i]) + kOffset * from_normal;
-    const Vec3 target = to_local(to[i]) + kOffset * to_normal;
+    const Vec3 origin = to_local(from[i]) + kOffset * from_normals[i];
+    const Vec3 target = to_local(to[i]) + kOffset * to_normals[i];
     const Vec3 direction = target - origin;
     const double length = glm::length(direction);
     rays.org_x[i] = static_cast<float>(origin.x);

@@ -23,6 +23,9 @@ class VisibilityOracle {
   // are lifted off their surfaces along the given normals by a distance relative to the scene's size.
   void visible(const Vec3* from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal,
                int count, bool* visible) const;
+  // The same, each end point lifted along its own surface's normal (points on many patches: clusters).
+  void visible(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
+               int count, bool* visible) const;
   std::uint64_t rays_cast() const { return rays_.load(std::memory_order_relaxed); }
 
  private:

@@ -45,7 +45,8 @@ double set_leaf_scales(FlatHierarchy& flat, const Element& e, double parent_sum,
   return gain;
 }
 
-FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links, bool closed) {
+FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links, bool closed,
+                      const ClusterTransfer* clusters) {
   FlatHierarchy flat;
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
     flat.patch_begin.push_back(flat.elements.size());
@@ -67,22 +68,30 @@ FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links
   }
   flat.leaf_scale.assign(flat.elements.size(), 1.0);
   const Scene& scene = hierarchy.scene();
+  const std::vector<double> cluster_sums =
+      clusters ? clusters->form_factor_sums() : std::vector<double>(hierarchy.patch_count(), 0.0);
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
     const double rho = max_channel(scene.material_of(scene.patches[p]).reflectance);
-    flat.largest_gain = std::max(flat.largest_gain, set_leaf_scales(flat, hierarchy.root(p), 0.0, closed, rho));
+    flat.largest_gain = std::max(flat.largest_gain, set_leaf_scales(flat, hierarchy.root(p), cluster_sums[p], closed, rho));
   }
   return flat;
 }
 
 class GaussSeidelSweeper {
  public:
-  GaussSeidelSweeper(const Scene& scene, const FlatHierarchy& flat, int channels)
-      : scene_(scene), flat_(flat), channels_(channels), radiosity_(flat.elements.size(), Rgb(0.0)),
-        gathered_(flat.elements.size(), Rgb(0.0)) {}
+  GaussSeidelSweeper(const Scene& scene, const FlatHierarchy& flat, int channels, const ClusterTransfer* clusters)
+      : scene_(scene), flat_(flat), channels_(channels), clusters_(clusters), radiosity_(flat.elements.size(), Rgb(0.0)),
+        gathered_(flat.elements.size(), Rgb(0.0)), cluster_irradiance_(scene.patches.size(), Rgb(0.0)) {}
 
-  // One sweep over all patches; returns the largest change of a leaf's radiosity.
+  // One sweep over all patches; returns the largest change of a leaf's radiosity. Cluster links
+  // carry the radiosity of the sweep before (they join far surfaces, whose light changes slowly).
   double sweep() {
     double change = 0;
+    if (clusters_ && !clusters_->empty()) {
+      std::vector<Rgb> patch_radiosity(scene_.patches.size());
+      for (std::size_t p = 0; p < patch_radiosity.size(); ++p) patch_radiosity[p] = radiosity_[flat_.patch_begin[p]];
+      cluster_irradiance_ = clusters_->irradiance(patch_radiosity, channels_);
+    }
     for (std::size_t p = 0; p + 1 < flat_.patch_begin.size(); ++p) {
       const Material& m = scene_.materials[scene_.patches[p].material];
       for (std::size_t e = flat_.patch_begin[p]; e < flat_.patch_begin[p + 1]; ++e) {
@@ -98,11 +107,13 @@ class GaussSeidelSweeper {
         }
       }
       const Element& root = *flat_.elements[flat_.patch_begin[p]];
+      gathered_[root.index] += m.reflectance * cluster_irradiance_[p];
       push_pull(root, Rgb(0.0), m.emission, change);
     }
     return change;
   }
   const std::vector<Rgb>& radiosity() const { return radiosity_; }
+  const std::vector<Rgb>& cluster_irradiance() const { return cluster_irradiance_; }
 
  private:
   // Pushes gathered light down to the leaves, where emission is added, and pulls area-weighted
@@ -123,7 +134,8 @@ class GaussSeidelSweeper {
   const Scene& scene_;
   const FlatHierarchy& flat_;
   int channels_;
-  std::vector<Rgb> radiosity_, gathered_;
+  const ClusterTransfer* clusters_;
+  std::vector<Rgb> radiosity_, gathered_, cluster_irradiance_;
 };
 
 }  // namespace
@@ -136,11 +148,11 @@ std::size_t index_elements(Hierarchy& hierarchy) {
 }
 
 SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links, const EffectPlan& plan,
-                            const SolverSettings& settings, ProgressObserver* progress) {
+                            const SolverSettings& settings, ProgressObserver* progress, const ClusterTransfer* clusters) {
   const Scene& scene = hierarchy.scene();
   index_elements(hierarchy);
-  const FlatHierarchy flat = flatten(hierarchy, links, plan.closed_environment);
-  GaussSeidelSweeper sweeper(scene, flat, plan.channels);
+  const FlatHierarchy flat = flatten(hierarchy, links, plan.closed_environment, clusters);
+  GaussSeidelSweeper sweeper(scene, flat, plan.channels, clusters);
   SolveResult result;
   // Each sweep shrinks the error at least by the largest gain g, so what remains is at most g/(1-g) x the change.
   const double contraction = flat.largest_gain / (1 - flat.largest_gain);
@@ -166,6 +178,7 @@ SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links
   }
   result.radiosity = sweeper.radiosity();
   result.leaf_scale = flat.leaf_scale;
+  result.cluster_irradiance = sweeper.cluster_irradiance();
   if (plan.channels == 1)
     for (Rgb& b : result.radiosity) b.g = b.b = b.r;
   return result;

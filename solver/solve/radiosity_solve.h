@@ -9,6 +9,7 @@
 #include "solver/progress.h"
 #include "solver/refinement/refinement.h"
 #include "solver/settings.h"
+#include "solver/solve/cluster_transfer.h"
 
 namespace penumbra {
 
@@ -20,12 +21,15 @@ struct SolveResult {
   // g, the largest reflectance x form-factor sum over the leaves; this bound relative to max B is what `tol` limits.
   double residual = 0;
   bool converged = false;
+  std::vector<Rgb> cluster_irradiance;  // per patch: what its cluster links bring (before reflectance)
 };
 
 // Numbers every element (Element::index) patch by patch in depth-first order; returns the count.
 std::size_t index_elements(Hierarchy& hierarchy);
 
+// clusters: the light of the cluster links, gathered at each patch's root (null: none).
 SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links, const EffectPlan& plan,
-                            const SolverSettings& settings, ProgressObserver* progress);
+                            const SolverSettings& settings, ProgressObserver* progress,
+                            const ClusterTransfer* clusters = nullptr);
 
 }  // namespace penumbra
