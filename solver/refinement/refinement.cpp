@@ -241,9 +241,16 @@ double Refiner::weight_bound(Element& e) {
     SampleRng rng(mix_seed(e.key, 0x5EED));
     const auto points = stratified_unit_square(kWeightPoints, rng);
     double bound = 1;
+    const Vec3 centre = centroid(e);
+    const double radius = bounding_radius(e, centre);
     for (int emitter : emitters_) {
       if (emitter == e.patch) continue;
+      // An emitter of which no point of e sees more than Feps casts no penumbra worth refining for
+      // (it would be a cluster link); without this every element would trace rays to every lamp of a hall.
       const Patch& light = scene_.patches[emitter];
+      const Vec3 light_centre = light.centroid();
+      const double gap = glm::length(light_centre - centre) - radius - penumbra::bounding_radius(light.corners, light.corner_count, light_centre);
+      if (gap > 0 && light.area / (M_PI * gap * gap) <= settings_.eps) continue;
       bool below_half = false, above_half = false;
       for (const auto& [u, v] : points) {
         const Vec3 x = e.point(u, v);

@@ -1,0 +1,127 @@
+// Clustering (--clusters) against what the solver did not produce: two small parallel squares far
+// apart against the exact form factor of directly opposed rectangles (Howell's catalogue, C-11), and
+// a finely tessellated cube, where far parts exchange light through cluster links, against the
+// solve that links every pair of patches.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "tests/solver/test_scenes.h"
+
+namespace penumbra {
+namespace {
+
+using testing::mean_radiosity;
+using testing::settings_for;
+
+// Each quad of `scene` cut into k x k quads, written as an OBJ (objects and materials kept) and loaded.
+Scene tessellated(const std::string& name, int k) {
+  const std::string dir = std::string(PENUMBRA_SOURCE_DIR) + "/examples/" + name + "/";
+  const Scene coarse = load_obj(dir + name + ".obj");
+  const std::filesystem::path out = std::filesystem::temp_directory_path() / fmt::format("penumbra_clusters_{}_{}", name, k);
+  std::filesystem::create_directories(out);
+  std::filesystem::copy_file(dir + name + ".mtl", out / (name + ".mtl"), std::filesystem::copy_options::overwrite_existing);
+  std::ofstream obj(out / (name + ".obj"));
+  obj << "mtllib " << name << ".mtl\n";
+  int vertices = 0;
+  for (std::size_t o = 0; o < coarse.objects.size(); ++o) {
+    obj << "o " << coarse.objects[o].name << "\n";
+    for (const Patch& p : coarse.patches) {
+      if (p.object != static_cast<int>(o)) continue;
+      obj << "usemtl " << coarse.materials[p.material].name << "\n";
+      const auto at = [&](int i, int j) {
+        const double u = double(i) / k, v = double(j) / k;
+        return (1 - u) * (1 - v) * p.corners[0] + u * (1 - v) * p.corners[1] + u * v * p.corners[2] + (1 - u) * v * p.corners[3];
+      };
+      for (int j = 0; j <= k; ++j)
+        for (int i = 0; i <= k; ++i) obj << fmt::format("v {:.17g} {:.17g} {:.17g}\n", at(i, j).x, at(i, j).y, at(i, j).z);
+      const auto id = [&](int i, int j) { return vertices + j * (k + 1) + i + 1; };
+      for (int j = 0; j < k; ++j)
+        for (int i = 0; i < k; ++i) obj << fmt::format("f {} {} {} {}\n", id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+      vertices += (k + 1) * (k + 1);
+    }
+  }
+  obj.close();
+  return load_obj((out / (name + ".obj")).string());
+}
+
+// The six-patch values of reference-data.md hold only for unsplit faces (one radiosity each; a face
+// cut into pieces is brighter near the lamp), so the tessellated cube checks the clustered solve
+// against the unclustered one, patch by patch, where thousands of cluster links carry the light.
+TEST(Clusters, TessellatedCubeMatchesTheUnclusteredSolve) {
+  const Scene scene = tessellated("cube_top_emitter", 12);
+  ASSERT_EQ(scene.patches.size(), 6u * 144u);
+  SolverSettings settings = settings_for("ceb", 0.01);
+  settings.min_area = 1;  // the patches as they are, so that both solves have the same unknowns
+  settings.reconstruction = Reconstruction::smooth;
+  settings.clusters = Clustering::off;
+  const Solution element_links = solve_scene(scene, settings);
+  settings.clusters = Clustering::on;
+  const Solution clustered = solve_scene(scene, settings);
+  EXPECT_EQ(element_links.stats.cluster_links, 0u);
+  EXPECT_GT(clustered.stats.cluster_links, 10000u);
+  EXPECT_LT(clustered.stats.links, element_links.stats.links / 2);
+  ASSERT_EQ(clustered.leaves.size(), element_links.leaves.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < clustered.leaves.size(); ++i) {
+    if (scene.material_of(scene.patches[clustered.leaves[i].patch]).is_emitter()) continue;
+    const double expected = element_links.leaves[i].radiosity.r;
+    worst = std::max(worst, std::abs(clustered.leaves[i].radiosity.r - expected) / expected);
+  }
+  // Each cluster link is a point source within a few per cent of its light, a share of each patch's (1.6% measured).
+  EXPECT_LT(worst, 0.025) << "largest relative difference of a patch that does not emit";
+  for (const char* face : {"top", "bottom", "side_x0", "side_z1"})
+    EXPECT_NEAR(mean_radiosity(clustered, face), mean_radiosity(element_links, face), 0.002 * mean_radiosity(element_links, face)) << face;
+}
+
+// F between directly opposed parallel rectangles a x b at distance c (Howell, C-11).
+double opposed_rectangles(double a, double b, double c) {
+  const double x = a / c, y = b / c;
+  const double x1 = std::sqrt(1 + x * x), y1 = std::sqrt(1 + y * y);
+  return 2 / (M_PI * x * y) *
+         (std::log(x1 * y1 / std::sqrt(1 + x * x + y * y)) + x * y1 * std::atan(x / y1) + y * x1 * std::atan(y / x1) -
+          x * std::atan(x) - y * std::atan(y));
+}
+
+// Two unit squares ten apart, facing: the receiver's mean is rho E F; the pair is far enough for one
+// cluster link, whose point-source transfer is within (side/distance)^2 of the exact F.
+TEST(Clusters, FarSquaresMatchTheExactFormFactor) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "penumbra_clusters_far_squares";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "far.mtl") << "newmtl light\nKd 0 0 0\nKe 1 1 1\nnewmtl grey\nKd 0.5 0.5 0.5\n";
+  std::ofstream obj(dir / "far.obj");
+  obj << "mtllib far.mtl\n";
+  const int k = 8;
+  int vertices = 0;
+  for (int side = 0; side < 2; ++side) {
+    obj << (side == 0 ? "o light\nusemtl light\n" : "o receiver\nusemtl grey\n");
+    const double y = side == 0 ? 10.0 : 0.0;
+    for (int j = 0; j <= k; ++j)
+      for (int i = 0; i <= k; ++i) obj << fmt::format("v {} {} {}\n", double(i) / k, y, double(j) / k);
+    const auto id = [&](int i, int j) { return vertices + j * (k + 1) + i + 1; };
+    for (int j = 0; j < k; ++j)
+      for (int i = 0; i < k; ++i)
+        obj << (side == 0 ? fmt::format("f {} {} {} {}\n", id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1))
+                          : fmt::format("f {} {} {} {}\n", id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j)));
+    vertices += (k + 1) * (k + 1);
+  }
+  obj.close();
+  const Scene scene = load_obj((dir / "far.obj").string());
+  const double exact = 0.5 * opposed_rectangles(1, 1, 10);
+  SolverSettings settings = settings_for("tebw", 0.01);
+  settings.reconstruction = Reconstruction::smooth;
+  for (Clustering clusters : {Clustering::on, Clustering::off}) {
+    settings.clusters = clusters;
+    const Solution s = solve_scene(scene, settings);
+    const bool on = clusters == Clustering::on;
+    if (on) EXPECT_EQ(s.stats.links, 0u) << "one cluster link carries it all";
+    EXPECT_NEAR(mean_radiosity(s, "receiver"), exact, 0.015 * exact) << "clusters " << on;
+  }
+}
+
+}  // namespace
+}  // namespace penumbra
