@@ -66,10 +66,9 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
   out.links = refiner.refine_all(patch_brightness);
   stats.seconds.refine += seconds_since(start);
   start = Clock::now();
-  std::unique_ptr<ClusterTransfer> cluster_transfer;
-  if (clusters) cluster_transfer = std::make_unique<ClusterTransfer>(scene, *clusters, refiner.cluster_links());
+  const ClusterLinks cluster_links{clusters, &refiner.cluster_links()};
   out.cluster_links = refiner.cluster_links().size();
-  out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress, cluster_transfer.get());
+  out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress, cluster_links);
   stats.seconds.solve += seconds_since(start);
   // Brightness-driven refinement (BF) repeats once the sources' radiosity is known.
   for (int round = 0; oracle.brightness_driven() && round < 3; ++round) {
@@ -78,7 +77,7 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
     stats.seconds.refine += seconds_since(start);
     if (!split) break;
     start = Clock::now();
-    out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress, cluster_transfer.get());
+    out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress, cluster_links);
     stats.seconds.solve += seconds_since(start);
   }
   out.rays = refiner.rays();

@@ -74,9 +74,8 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
     if (backward_gathered[i]) gathered_[fill[l.source->index]++] = {l.receiver, l.visible_fraction, is_emitter(*l.receiver)};
   }
 
-  // Cluster links join far surfaces, whose light is smooth: it belongs to the remainder, from each patch's root.
-  for (std::size_t p = 0; p < solved_.cluster_irradiance.size(); ++p)
-    remainder[hierarchy.root(static_cast<int>(p)).index] += solved_.cluster_irradiance[p];
+  // Cluster links join far surfaces, whose light is smooth: it belongs to the remainder.
+  for (std::size_t e = 0; e < solved_.cluster_irradiance.size(); ++e) remainder[e] += solved_.cluster_irradiance[e];
   // The remainder pushed down to the leaves, scaled and reflected as the solve does, reconstructed smoothly.
   std::vector<Leaf> leaves;
   std::vector<std::size_t> patch_leaf_begin;

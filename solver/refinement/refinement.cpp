@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <tuple>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -576,11 +577,14 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
                                     ? (budget_.max_bytes - without_pairs) / (kBytesPerPair + kBytesPerLink)
                                     : 0;
   cluster_links_.clear();
-  std::vector<std::pair<int, int>> pairs;
+  std::vector<std::pair<Element*, Element*>> pairs;
   if (clusters_ && clusters_->nodes().size() > 1) {
-    descend(ClusterTree::kRoot, ClusterTree::kRoot, pairs, max_pairs);
+    descend(end_of_node(ClusterTree::kRoot), end_of_node(ClusterTree::kRoot), pairs, max_pairs);
     // In the patches' order, as without clusters: the same pairs refine to the same links in the same order.
-    std::sort(pairs.begin(), pairs.end());
+    std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) {
+      return std::tie(a.first->patch, a.second->patch, a.first->key, a.second->key) <
+             std::tie(b.first->patch, b.second->patch, b.first->key, b.second->key);
+    });
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_links_.size(), 64), [&](const auto& range) {
       enable_flush_to_zero();
       for (std::size_t i = range.begin(); i != range.end(); ++i)
@@ -591,7 +595,7 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
                                         [](const ClusterLink& l) { return !(l.visible_fraction > 0); }),
                          cluster_links_.end());
   } else {
-    pairs = initial_pairs(scene_, max_pairs);
+    for (const auto& [p, q] : initial_pairs(scene_, max_pairs)) pairs.emplace_back(&hierarchy_.root(p), &hierarchy_.root(q));
   }
   if (pairs.size() + cluster_links_.size() > max_pairs)
     throw MemoryBudgetError(fmt::format(
@@ -605,7 +609,7 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
     enable_flush_to_zero();
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       if (progress_ && progress_->cancelled()) throw Interrupted();
-      refine(hierarchy_.root(pairs[i].first), hierarchy_.root(pairs[i].second), per_pair[i], true);
+      refine(*pairs[i].first, *pairs[i].second, per_pair[i], true);
       const std::size_t finished = ++done;
       if (progress_ && (finished % 64 == 0 || finished == pairs.size()))
         progress_->update("refine", static_cast<double>(finished), static_cast<double>(pairs.size()));
@@ -619,66 +623,123 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
   return links;
 }
 
-void Refiner::descend(int x, int y, std::vector<std::pair<int, int>>& pairs, std::size_t max_pairs) {
+LinkEnd Refiner::end_of_node(int node) {
+  const ClusterNode& n = clusters_->node(node);
+  if (n.is_leaf()) return {-1, &hierarchy_.root(clusters_->patches()[n.first])};
+  return {node, nullptr};
+}
+
+namespace {
+
+// What the descent needs of an end: a bounding sphere and box, its area, and its plane if it has one.
+struct EndShape {
+  Vec3 centre{0.0};
+  double radius = 0, area = 0;
+  Box box;
+  const Patch* plane = nullptr;
+};
+
+EndShape shape_of(const LinkEnd& end, const ClusterTree& tree, const Scene& scene) {
+  EndShape shape;
+  if (end.element) {
+    const Element& e = *end.element;
+    shape.centre = centroid(e);
+    shape.radius = bounding_radius(e, shape.centre);
+    shape.area = e.area;
+    shape.box = {e.corners[0], e.corners[0]};
+    for (int i = 1; i < e.corner_count; ++i) {
+      shape.box.lo = glm::min(shape.box.lo, e.corners[i]);
+      shape.box.hi = glm::max(shape.box.hi, e.corners[i]);
+    }
+    shape.plane = &scene.patches[e.patch];
+    return shape;
+  }
+  const ClusterNode& n = tree.node(end.node);
+  shape.centre = n.centre;
+  shape.radius = n.radius;
+  shape.area = n.area;
+  shape.box = n.box;
+  return shape;
+}
+
+}  // namespace
+
+void Refiner::descend(const LinkEnd& x, const LinkEnd& y, std::vector<std::pair<Element*, Element*>>& pairs,
+                      std::size_t max_pairs) {
   if (pairs.size() + cluster_links_.size() > max_pairs) return;
   const ClusterTree& tree = *clusters_;
-  const ClusterNode& nx = tree.node(x);
-  const ClusterNode& ny = tree.node(y);
-  if (x == y) {
-    if (nx.is_leaf()) return;
-    const int c0 = nx.children[0], c1 = nx.children[1];
+  if (x.node >= 0 && x.node == y.node) {
+    const ClusterNode& n = tree.node(x.node);
+    const LinkEnd c0 = end_of_node(n.children[0]), c1 = end_of_node(n.children[1]);
     descend(c0, c0, pairs, max_pairs);
     descend(c1, c1, pairs, max_pairs);
     descend(c0, c1, pairs, max_pairs);
     return;
   }
   const double tolerance = 1e-9 * scene_.size();
-  if (nx.is_leaf() && ny.is_leaf()) {
-    const int p = tree.patches()[nx.first], q = tree.patches()[ny.first];
-    if (facing_pair(scene_, std::min(p, q), std::max(p, q), tolerance)) pairs.emplace_back(std::min(p, q), std::max(p, q));
+  if (x.element && y.element) {
+    Element* r = x.element->patch < y.element->patch ? x.element : y.element;
+    Element* s = r == x.element ? y.element : x.element;
+    if (facing_pair(scene_, r->patch, s->patch, tolerance)) pairs.emplace_back(r, s);
     return;
   }
-  if (nx.is_leaf() && box_behind(ny.box, scene_.patches[tree.patches()[nx.first]], tolerance)) return;
-  if (ny.is_leaf() && box_behind(nx.box, scene_.patches[tree.patches()[ny.first]], tolerance)) return;
+  const EndShape sx = shape_of(x, tree, scene_), sy = shape_of(y, tree, scene_);
+  // A surface neither sees nor lights what lies wholly behind its plane.
+  if (sx.plane && box_behind(sy.box, *sx.plane, tolerance)) return;
+  if (sy.plane && box_behind(sx.box, *sy.plane, tolerance)) return;
   // No point of one end can see more than A/(pi d^2) of the other, d the gap between their spheres:
   // where that is at most Feps both ways, so is what the link's approximation can get wrong.
-  const double gap = glm::length(nx.centre - ny.centre) - nx.radius - ny.radius;
-  if (gap > 0 && std::max(nx.area, ny.area) / (M_PI * gap * gap) <= settings_.eps) {
+  const double gap = glm::length(sx.centre - sy.centre) - sx.radius - sy.radius;
+  if (gap > 0 && std::max(sx.area, sy.area) / (M_PI * gap * gap) <= settings_.eps) {
     cluster_links_.push_back({x, y, 1.0f});
     return;
   }
-  // Open the larger cluster; patches are refined below as element trees, never split here.
-  const bool open_x = !nx.is_leaf() && (ny.is_leaf() || nx.radius >= ny.radius);
-  if (open_x) {
-    descend(nx.children[0], y, pairs, max_pairs);
-    descend(nx.children[1], y, pairs, max_pairs);
-  } else {
-    descend(x, ny.children[0], pairs, max_pairs);
-    descend(x, ny.children[1], pairs, max_pairs);
+  // Open the larger end: a cluster into its two children, an element into its four, but an element
+  // only once the ends are apart (near ones refine below as element pairs, as without clusters).
+  const auto openable = [&](const LinkEnd& end) {
+    return end.node >= 0 || (gap > 0 && end.element->area > min_area_ && end.element->depth < kMaxDepth);
+  };
+  const bool open_x = openable(x) && (!openable(y) || sx.radius >= sy.radius);
+  const LinkEnd& opened = open_x ? x : y;
+  const LinkEnd& other = open_x ? y : x;
+  if (opened.node >= 0) {
+    const ClusterNode& n = tree.node(opened.node);
+    for (int child : n.children) descend(end_of_node(child), other, pairs, max_pairs);
+    return;
   }
+  Element& e = *opened.element;
+  if (e.is_leaf()) count_split();
+  e.split();
+  for (auto& child : e.children) descend({-1, child.get()}, other, pairs, max_pairs);
 }
 
-// The share of stratified rays between points of the two ends that arrive, each end's points drawn
+// The share of stratified rays between points of the two ends that arrive, a cluster's points drawn
 // over its patches by area; only rays between points that face each other count.
 float Refiner::cluster_visible_fraction(const ClusterLink& link) {
   if (!visibility_) return 1.0f;
   const ClusterTree& tree = *clusters_;
   const int n = settings_.samples;
-  SampleRng rng(mix_seed(static_cast<std::uint64_t>(link.a), static_cast<std::uint64_t>(link.b) ^ 0xC1u));
+  const auto seed_of = [](const LinkEnd& end) { return end.element ? end.element->key : static_cast<std::uint64_t>(end.node); };
+  SampleRng rng(mix_seed(seed_of(link.a), seed_of(link.b) ^ (link.a.element ? 0xE1u : 0xC1u)));
   const auto pick_a = stratified_unit_square(n, rng);
   const auto pick_b = stratified_unit_square(n, rng);
+  const auto point_of = [&](const LinkEnd& end, std::pair<double, double> pick, Vec3& normal) {
+    if (end.element) {
+      normal = scene_.patches[end.element->patch].normal;
+      return end.element->point(pick.first, pick.second);
+    }
+    const Patch& p = scene_.patches[tree.patch_at(end.node, pick.first)];
+    normal = p.normal;
+    return polygon_point(p.corners, p.corner_count, pick.second, rng.uniform());
+  };
   int seen = 0, facing = 0;
   for (int start = 0; start < n; start += 16) {
     const int count = std::min(16, n - start);
     Vec3 from[16], to[16], from_normals[16], to_normals[16];
     bool visible[16];
     for (int i = 0; i < count; ++i) {
-      const Patch& pa = scene_.patches[tree.patch_at(link.a, pick_a[start + i].first)];
-      const Patch& pb = scene_.patches[tree.patch_at(link.b, pick_b[start + i].first)];
-      from[i] = polygon_point(pa.corners, pa.corner_count, pick_a[start + i].second, rng.uniform());
-      to[i] = polygon_point(pb.corners, pb.corner_count, pick_b[start + i].second, rng.uniform());
-      from_normals[i] = pa.normal;
-      to_normals[i] = pb.normal;
+      from[i] = point_of(link.a, pick_a[start + i], from_normals[i]);
+      to[i] = point_of(link.b, pick_b[start + i], to_normals[i]);
     }
     visibility_->visible(from, from_normals, to, to_normals, count, visible);
     for (int i = 0; i < count; ++i) {

@@ -30,11 +30,17 @@ struct Link {
   float reverse_variation;
 };
 
-// Light exchanged both ways between two nodes of the cluster tree, at least one of them a cluster:
-// every patch under one end gathers from the other as from a point source with its surfaces'
-// directional intensity (solver/solve/cluster_transfer.h).
+// One end of a cluster link: a cluster of the cluster tree, or an element of a patch.
+struct LinkEnd {
+  int node = -1;               // ClusterTree node (an inner one: a leaf is its patch's root element), or -1
+  Element* element = nullptr;  // where node is -1
+};
+
+// Light exchanged both ways between two ends far enough apart, at least one of them a cluster: every
+// surface of one end gathers from the other as from a point source with its surfaces' directional
+// intensity (solver/solve/cluster_transfer.h).
 struct ClusterLink {
-  int a, b;                  // ClusterTree node indices
+  LinkEnd a, b;
   float visible_fraction;    // of its sample rays between the two ends' surfaces
 };
 
@@ -75,9 +81,11 @@ class Refiner {
 
  private:
   struct Verdicts;
-  // From cluster nodes x and y down: cluster links where both ends are far enough apart, else the
-  // facing patch pairs under them.
-  void descend(int x, int y, std::vector<std::pair<int, int>>& pairs, std::size_t max_pairs);
+  // From ends x and y down: cluster links where both are far enough apart, else the facing element
+  // pairs under them, for refine().
+  void descend(const LinkEnd& x, const LinkEnd& y, std::vector<std::pair<Element*, Element*>>& pairs,
+               std::size_t max_pairs);
+  LinkEnd end_of_node(int node);
   float cluster_visible_fraction(const ClusterLink& link);
   // may_touch: the parent pair touched (pairs under a pair that does not touch never do).
   void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "solver/errors.h"
 
@@ -20,6 +21,7 @@ struct FlatHierarchy {
   std::vector<std::size_t> incoming_begin;        // links into element e: [incoming_begin[e], ...[e+1])
   std::vector<Incoming> incoming;
   std::vector<double> leaf_scale;                 // per element: the correction of its form factor sum
+  std::vector<double> cluster_form_factors;       // per element: the sum of its cluster links' form factors
   double largest_gain = 0;                        // over leaves: reflectance x scaled form-factor sum
 };
 
@@ -33,7 +35,7 @@ constexpr double kLargestGain = 0.95;
 // surfaces almost all round (a corner, a block on a floor) low, so it is capped only where the leaf
 // would then pass on more than kLargestGain of its light. Returns the largest gain rho x S, scaled.
 double set_leaf_scales(FlatHierarchy& flat, const Element& e, double parent_sum, bool closed, double rho) {
-  double sum = parent_sum;
+  double sum = parent_sum + flat.cluster_form_factors[e.index];
   for (std::size_t i = flat.incoming_begin[e.index]; i < flat.incoming_begin[e.index + 1]; ++i) sum += flat.incoming[i].form_factor;
   if (e.is_leaf()) {
     const double largest_sum = closed ? 1.0 : std::max(1.0, rho > 0 ? kLargestGain / rho : 1.0);
@@ -68,11 +70,10 @@ FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links
   }
   flat.leaf_scale.assign(flat.elements.size(), 1.0);
   const Scene& scene = hierarchy.scene();
-  const std::vector<double> cluster_sums =
-      clusters ? clusters->form_factor_sums() : std::vector<double>(hierarchy.patch_count(), 0.0);
+  flat.cluster_form_factors = clusters ? clusters->form_factor_sums() : std::vector<double>(flat.elements.size(), 0.0);
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
     const double rho = max_channel(scene.material_of(scene.patches[p]).reflectance);
-    flat.largest_gain = std::max(flat.largest_gain, set_leaf_scales(flat, hierarchy.root(p), cluster_sums[p], closed, rho));
+    flat.largest_gain = std::max(flat.largest_gain, set_leaf_scales(flat, hierarchy.root(p), 0.0, closed, rho));
   }
   return flat;
 }
@@ -81,17 +82,13 @@ class GaussSeidelSweeper {
  public:
   GaussSeidelSweeper(const Scene& scene, const FlatHierarchy& flat, int channels, const ClusterTransfer* clusters)
       : scene_(scene), flat_(flat), channels_(channels), clusters_(clusters), radiosity_(flat.elements.size(), Rgb(0.0)),
-        gathered_(flat.elements.size(), Rgb(0.0)), cluster_irradiance_(scene.patches.size(), Rgb(0.0)) {}
+        gathered_(flat.elements.size(), Rgb(0.0)), cluster_irradiance_(flat.elements.size(), Rgb(0.0)) {}
 
   // One sweep over all patches; returns the largest change of a leaf's radiosity. Cluster links
   // carry the radiosity of the sweep before (they join far surfaces, whose light changes slowly).
   double sweep() {
     double change = 0;
-    if (clusters_ && !clusters_->empty()) {
-      std::vector<Rgb> patch_radiosity(scene_.patches.size());
-      for (std::size_t p = 0; p < patch_radiosity.size(); ++p) patch_radiosity[p] = radiosity_[flat_.patch_begin[p]];
-      cluster_irradiance_ = clusters_->irradiance(patch_radiosity, channels_);
-    }
+    if (clusters_ && !clusters_->empty()) cluster_irradiance_ = clusters_->irradiance(radiosity_, channels_);
     for (std::size_t p = 0; p + 1 < flat_.patch_begin.size(); ++p) {
       const Material& m = scene_.materials[scene_.patches[p].material];
       for (std::size_t e = flat_.patch_begin[p]; e < flat_.patch_begin[p + 1]; ++e) {
@@ -99,15 +96,14 @@ class GaussSeidelSweeper {
         if (channels_ == 1) {
           double sum = 0;
           for (std::size_t i = begin; i < end; ++i) sum += flat_.incoming[i].form_factor * radiosity_[flat_.incoming[i].source].r;
-          gathered_[e] = Rgb(m.reflectance.r * sum);
+          gathered_[e] = Rgb(m.reflectance.r * (sum + cluster_irradiance_[e].r));
         } else {
-          Rgb sum(0.0);
+          Rgb sum = cluster_irradiance_[e];
           for (std::size_t i = begin; i < end; ++i) sum += flat_.incoming[i].form_factor * radiosity_[flat_.incoming[i].source];
           gathered_[e] = m.reflectance * sum;
         }
       }
       const Element& root = *flat_.elements[flat_.patch_begin[p]];
-      gathered_[root.index] += m.reflectance * cluster_irradiance_[p];
       push_pull(root, Rgb(0.0), m.emission, change);
     }
     return change;
@@ -148,11 +144,14 @@ std::size_t index_elements(Hierarchy& hierarchy) {
 }
 
 SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links, const EffectPlan& plan,
-                            const SolverSettings& settings, ProgressObserver* progress, const ClusterTransfer* clusters) {
+                            const SolverSettings& settings, ProgressObserver* progress, ClusterLinks clusters) {
   const Scene& scene = hierarchy.scene();
-  index_elements(hierarchy);
-  const FlatHierarchy flat = flatten(hierarchy, links, plan.closed_environment, clusters);
-  GaussSeidelSweeper sweeper(scene, flat, plan.channels, clusters);
+  const std::size_t element_count = index_elements(hierarchy);
+  std::unique_ptr<ClusterTransfer> transfer;
+  if (clusters.tree && clusters.links && !clusters.links->empty())
+    transfer = std::make_unique<ClusterTransfer>(hierarchy, *clusters.tree, *clusters.links, element_count);
+  const FlatHierarchy flat = flatten(hierarchy, links, plan.closed_environment, transfer.get());
+  GaussSeidelSweeper sweeper(scene, flat, plan.channels, transfer.get());
   SolveResult result;
   // Each sweep shrinks the error at least by the largest gain g, so what remains is at most g/(1-g) x the change.
   const double contraction = flat.largest_gain / (1 - flat.largest_gain);

@@ -21,15 +21,19 @@ struct SolveResult {
   // g, the largest reflectance x form-factor sum over the leaves; this bound relative to max B is what `tol` limits.
   double residual = 0;
   bool converged = false;
-  std::vector<Rgb> cluster_irradiance;  // per patch: what its cluster links bring (before reflectance)
+  std::vector<Rgb> cluster_irradiance;  // per element: what its cluster links bring (before reflectance)
 };
 
 // Numbers every element (Element::index) patch by patch in depth-first order; returns the count.
 std::size_t index_elements(Hierarchy& hierarchy);
 
-// clusters: the light of the cluster links, gathered at each patch's root (null: none).
+// The cluster tree and the links through it; none where tree is null.
+struct ClusterLinks {
+  const ClusterTree* tree = nullptr;
+  const std::vector<ClusterLink>* links = nullptr;
+};
+
 SolveResult solve_radiosity(Hierarchy& hierarchy, const std::vector<Link>& links, const EffectPlan& plan,
-                            const SolverSettings& settings, ProgressObserver* progress,
-                            const ClusterTransfer* clusters = nullptr);
+                            const SolverSettings& settings, ProgressObserver* progress, ClusterLinks clusters = {});
 
 }  // namespace penumbra

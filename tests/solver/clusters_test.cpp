@@ -87,30 +87,36 @@ double opposed_rectangles(double a, double b, double c) {
           x * std::atan(x) - y * std::atan(y));
 }
 
-// Two unit squares ten apart, facing: the receiver's mean is rho E F; the pair is far enough for one
-// cluster link, whose point-source transfer is within (side/distance)^2 of the exact F.
-TEST(Clusters, FarSquaresMatchTheExactFormFactor) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "penumbra_clusters_far_squares";
+// A lamp of k x k patches on the unit square at height 10, facing down onto a receiver: the
+// receiver's mean radiosity is rho E F.
+Scene lamp_over(const std::string& name, int k, const std::string& receiver_faces) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("penumbra_clusters_" + name);
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "far.mtl") << "newmtl light\nKd 0 0 0\nKe 1 1 1\nnewmtl grey\nKd 0.5 0.5 0.5\n";
   std::ofstream obj(dir / "far.obj");
-  obj << "mtllib far.mtl\n";
-  const int k = 8;
-  int vertices = 0;
-  for (int side = 0; side < 2; ++side) {
-    obj << (side == 0 ? "o light\nusemtl light\n" : "o receiver\nusemtl grey\n");
-    const double y = side == 0 ? 10.0 : 0.0;
-    for (int j = 0; j <= k; ++j)
-      for (int i = 0; i <= k; ++i) obj << fmt::format("v {} {} {}\n", double(i) / k, y, double(j) / k);
-    const auto id = [&](int i, int j) { return vertices + j * (k + 1) + i + 1; };
-    for (int j = 0; j < k; ++j)
-      for (int i = 0; i < k; ++i)
-        obj << (side == 0 ? fmt::format("f {} {} {} {}\n", id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1))
-                          : fmt::format("f {} {} {} {}\n", id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j)));
-    vertices += (k + 1) * (k + 1);
-  }
+  obj << "mtllib far.mtl\no light\nusemtl light\n";
+  for (int j = 0; j <= k; ++j)
+    for (int i = 0; i <= k; ++i) obj << fmt::format("v {} 10 {}\n", double(i) / k, double(j) / k);
+  const auto id = [&](int i, int j) { return j * (k + 1) + i + 1; };
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < k; ++i) obj << fmt::format("f {} {} {} {}\n", id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+  obj << "o receiver\nusemtl grey\n" << receiver_faces;
   obj.close();
-  const Scene scene = load_obj((dir / "far.obj").string());
+  return load_obj((dir / "far.obj").string());
+}
+
+// Two unit squares ten apart, facing: far enough for one cluster link, whose point-source transfer
+// is within (side/distance)^2 of the exact F.
+TEST(Clusters, FarSquaresMatchTheExactFormFactor) {
+  const int k = 8;
+  std::string receiver;
+  const int first = (k + 1) * (k + 1) + 1;
+  for (int j = 0; j <= k; ++j)
+    for (int i = 0; i <= k; ++i) receiver += fmt::format("v {} 0 {}\n", double(i) / k, double(j) / k);
+  const auto id = [&](int i, int j) { return first + j * (k + 1) + i; };
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < k; ++i) receiver += fmt::format("f {} {} {} {}\n", id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j));
+  const Scene scene = lamp_over("far_squares", k, receiver);
   const double exact = 0.5 * opposed_rectangles(1, 1, 10);
   SolverSettings settings = settings_for("tebw", 0.01);
   settings.reconstruction = Reconstruction::smooth;
@@ -121,6 +127,27 @@ TEST(Clusters, FarSquaresMatchTheExactFormFactor) {
     if (on) EXPECT_EQ(s.stats.links, 0u) << "one cluster link carries it all";
     EXPECT_NEAR(mean_radiosity(s, "receiver"), exact, 0.015 * exact) << "clusters " << on;
   }
+}
+
+// A single 6 x 6 floor under the lamp is too large to link to it whole: the descent splits it into
+// elements, each linked to the lamp's cluster. Exact: the lamp as a point source (its side is a tenth
+// of the distance), its kernel integrated over the floor.
+TEST(Clusters, LargeReceiverSplitsIntoElementsThatLinkToTheLampsCluster) {
+  const Scene scene = lamp_over("large_floor", 8, "v -2.5 0 -2.5\nv -2.5 0 3.5\nv 3.5 0 3.5\nv 3.5 0 -2.5\nf 82 83 84 85\n");
+  const int n = 600;
+  double integral = 0;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const double x = -3 + 6 * (i + 0.5) / n, z = -3 + 6 * (j + 0.5) / n, r2 = 100 + x * x + z * z;
+      integral += 100 / (M_PI * r2 * r2) * (36.0 / (n * n));
+    }
+  const double exact = 0.5 * integral / 36;  // rho x mean over the floor of F(x -> lamp), lamp area 1
+  SolverSettings settings = settings_for("tebw", 0.01);
+  settings.reconstruction = Reconstruction::smooth;
+  const Solution s = solve_scene(scene, settings);
+  EXPECT_GT(s.stats.cluster_links, 4u);
+  EXPECT_GT(s.stats.elements, 64u + 1u) << "the floor was split";
+  EXPECT_NEAR(mean_radiosity(s, "receiver"), exact, 0.01 * exact);
 }
 
 }  // namespace
