@@ -43,10 +43,11 @@ ClusterTransfer::ClusterTransfer(const Hierarchy& hierarchy, const ClusterTree& 
   std::vector<std::size_t> node_fill(node_begin_.begin(), node_begin_.end() - 1);
   std::vector<std::size_t> element_fill(element_begin_.begin(), element_begin_.end() - 1);
   const auto add = [&](const LinkEnd& to, const LinkEnd& from, float visible_fraction) {
+    const Incoming in{from, centroid_of(from), visible_fraction};
     if (to.element)
-      element_incoming_[element_fill[to.element->index]++] = {from, visible_fraction};
+      element_incoming_[element_fill[to.element->index]++] = in;
     else
-      node_incoming_[node_fill[to.node]++] = {from, visible_fraction};
+      node_incoming_[node_fill[to.node]++] = in;
   };
   for (const ClusterLink& l : links) {
     add(l.a, l.b, l.visible_fraction);
@@ -100,7 +101,7 @@ std::vector<Rgb> ClusterTransfer::irradiance(const std::vector<Rgb>& element_rad
   };
   // Irradiance at a point with normal n from what a source sends toward the receiving end.
   const auto received = [&](const Incoming& in, const Rgb& light, const Vec3& point, const Vec3& normal) {
-    const Vec3 offset = point - centroid_of(in.source);
+    const Vec3 offset = point - in.source_centroid;
     const double distance2 = glm::dot(offset, offset);
     const double cos_receiver = -glm::dot(normal, offset);
     if (cos_receiver <= 0 || !(distance2 > 0)) return Rgb(0.0);
@@ -110,7 +111,7 @@ std::vector<Rgb> ClusterTransfer::irradiance(const std::vector<Rgb>& element_rad
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nodes.size(), 256), [&](const auto& range) {
     for (std::size_t n = range.begin(); n != range.end(); ++n)
       for (std::size_t i = node_begin_[n]; i < node_begin_[n + 1]; ++i)
-        node_sent[i] = sent(node_incoming_[i], nodes[n].centroid - centroid_of(node_incoming_[i].source));
+        node_sent[i] = sent(node_incoming_[i], nodes[n].centroid - node_incoming_[i].source_centroid);
   });
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scene_.patches.size(), 256), [&](const auto& range) {
     for (std::size_t p = range.begin(); p != range.end(); ++p) {
@@ -131,7 +132,7 @@ std::vector<Rgb> ClusterTransfer::irradiance(const std::vector<Rgb>& element_rad
       Rgb sum(0.0);
       for (std::size_t i = element_begin_[e.index]; i < element_begin_[e.index + 1]; ++i) {
         const Incoming& in = element_incoming_[i];
-        sum += received(in, sent(in, centroid - centroid_of(in.source)), centroid, normal);
+        sum += received(in, sent(in, centroid - in.source_centroid), centroid, normal);
       }
       out[e.index] += sum;
     }

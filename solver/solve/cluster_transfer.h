@@ -31,9 +31,12 @@ class ClusterTransfer {
  private:
   struct Incoming {
     LinkEnd source;
+    Vec3 source_centroid;    // where its light comes from, held here: the sweeps read it for every patch
     float visible_fraction;
   };
-  using Intensity = std::array<Vec3, 18>;  // per signed axis (6) and channel (3): sum of B A n
+  // Per signed axis (6) and channel (3): the sum of B A n, in single precision (a million patches make
+  // two million nodes).
+  using Intensity = std::array<glm::vec3, 18>;
   Vec3 centroid_of(const LinkEnd& end) const;
 
   const Hierarchy& hierarchy_;
@@ -46,6 +49,7 @@ class ClusterTransfer {
   std::vector<std::size_t> node_begin_, element_begin_;
   std::vector<Incoming> node_incoming_, element_incoming_;
   std::vector<const Element*> receiving_elements_;  // elements that are ends of a link, once each
+  mutable std::vector<Intensity> intensity_;          // per node, refilled by each irradiance()
 };
 
 }  // namespace penumbra
