@@ -579,6 +579,21 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
   cluster_links_.clear();
   std::vector<std::pair<Element*, Element*>> pairs;
   if (clusters_ && clusters_->nodes().size() > 1) {
+    const std::vector<ClusterNode>& nodes = clusters_->nodes();
+    node_emits_.assign(nodes.size(), 0);
+    node_crossed_.assign(nodes.size(), 0);
+    for (std::size_t n = nodes.size(); n-- > 0;) {
+      if (nodes[n].is_leaf()) {
+        const int p = clusters_->patches()[nodes[n].first];
+        node_emits_[n] = scene_.material_of(scene_.patches[p]).is_emitter();
+        node_crossed_[n] = visibility_ && is_crossed(hierarchy_.root(p));
+        continue;
+      }
+      for (int child : nodes[n].children) {
+        node_emits_[n] |= node_emits_[child];
+        node_crossed_[n] |= node_crossed_[child];
+      }
+    }
     descend(end_of_node(ClusterTree::kRoot), end_of_node(ClusterTree::kRoot), pairs, max_pairs);
     // In the patches' order, as without clusters: the same pairs refine to the same links in the same order.
     std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) {
@@ -690,7 +705,16 @@ void Refiner::descend(const LinkEnd& x, const LinkEnd& y, std::vector<std::pair<
   // No point of one end can see more than A/(pi d^2) of the other, d the gap between their spheres:
   // where that is at most Feps both ways, so is what the link's approximation can get wrong.
   const double gap = glm::length(sx.centre - sy.centre) - sx.radius - sy.radius;
-  if (gap > 0 && std::max(sx.area, sy.area) / (M_PI * gap * gap) <= settings_.eps) {
+  // A cluster link spreads its light evenly over what a surface cut by another can see and what it
+  // cannot: an emitter's light would leak under a box standing on it, so that light is refined below.
+  const auto emits = [&](const LinkEnd& end) {
+    return end.element ? scene_.material_of(scene_.patches[end.element->patch]).is_emitter() : node_emits_[end.node] != 0;
+  };
+  const auto crossed = [&](const LinkEnd& end) {
+    return end.element ? visibility_ && is_crossed(*end.element) : node_crossed_[end.node] != 0;
+  };
+  const bool direct_into_crossed = (emits(x) && crossed(y)) || (emits(y) && crossed(x));
+  if (gap > 0 && !direct_into_crossed && std::max(sx.area, sy.area) / (M_PI * gap * gap) <= settings_.eps) {
     cluster_links_.push_back({x, y, 1.0f});
     return;
   }

@@ -126,6 +126,8 @@ class Refiner {
   std::size_t pair_count_ = 0;  // initial pairs and cluster links of the current refinement, for the memory estimate
   const ClusterTree* clusters_;
   std::vector<ClusterLink> cluster_links_;
+  // Per cluster node: whether a patch under it emits, and whether one is crossed by another surface.
+  std::vector<char> node_emits_, node_crossed_;
 };
 
 // The minimum element area in force: settings.min_area, or 1e-5 of the scene's total area when 0.

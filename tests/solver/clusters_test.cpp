@@ -150,5 +150,31 @@ TEST(Clusters, LargeReceiverSplitsIntoElementsThatLinkToTheLampsCluster) {
   EXPECT_NEAR(mean_radiosity(s, "receiver"), exact, 0.01 * exact);
 }
 
+// A box standing on that floor, under the lamp: a cluster link would spread the lamp's light evenly
+// over a floor element the box half covers, and light would leak under it. The floor under the box
+// sees only the backs of the box's faces, so it must stay dark (below 1e-3 of the lit floor).
+TEST(Clusters, NoLampLightLeaksUnderABoxStandingOnAFloorLinkedToTheLampsCluster) {
+  std::string faces = "v -2.5 0 -2.5\nv -2.5 0 3.5\nv 3.5 0 3.5\nv 3.5 0 -2.5\nf 82 83 84 85\no box\n";
+  for (const char* corner : {"0 0 1", "0 1 1", "0 1 0", "0 0 0", "1 0 0", "1 1 0", "1 1 1", "1 0 1"})
+    faces += std::string("v ") + corner + "\n";
+  faces += "f 86 87 88 89\nf 90 91 92 93\nf 88 87 92 91\nf 88 91 90 89\nf 86 93 92 87\n";
+  const Scene scene = lamp_over("box_under_lamp", 8, faces);
+  const Solution s = solve_scene(scene, settings_for("tebw", 0.01));
+  EXPECT_GT(s.stats.cluster_links, 0u);
+  const double lit = 0.5 * 100 / (M_PI * 106.25 * 106.25);  // the floor at (3, 0, 0.5), the lamp as a point
+  const int floor = testing::object_index(scene, "receiver");
+  int under = 0;
+  for (const Leaf& leaf : s.leaves) {
+    if (scene.patches[leaf.patch].object != floor) continue;
+    bool inside = true;
+    for (int i = 0; i < leaf.corner_count; ++i)
+      inside = inside && leaf.corners[i].x >= 0 && leaf.corners[i].x <= 1 && leaf.corners[i].z >= 0 && leaf.corners[i].z <= 1;
+    if (!inside) continue;
+    ++under;
+    EXPECT_LT(leaf.radiosity.r, 1e-3 * lit) << "floor leaf under the box at " << leaf.corners[0].x << ", " << leaf.corners[0].z;
+  }
+  EXPECT_GT(under, 0);
+}
+
 }  // namespace
 }  // namespace penumbra
