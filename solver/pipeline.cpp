@@ -45,6 +45,7 @@ struct Refined {
   std::vector<Link> links;
   SolveResult solve;
   std::uint64_t rays = 0;
+  std::size_t elements = 0;
 };
 
 Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, const EffectPlan& plan,
@@ -78,6 +79,7 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
     stats.seconds.solve += seconds_since(start);
   }
   out.rays = refiner.rays();
+  out.elements = refiner.elements();
   return out;
 }
 
@@ -161,6 +163,7 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   stats.eps = attempt.eps;
   stats.links = refined.links.size();
   stats.rays = refined.rays;
+  stats.elements = refined.elements;
   stats.iterations = refined.solve.iterations;
   stats.residual = refined.solve.residual;
 
@@ -168,7 +171,6 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
     solution.patch_leaf_begin.push_back(solution.leaves.size());
     for_each_element(hierarchy.root(p), [&](const Element& e) {
-      ++stats.elements;
       if (!e.is_leaf()) return;
       const Rgb& b = refined.solve.radiosity[e.index];
       if (!std::isfinite(b.r) || !std::isfinite(b.g) || !std::isfinite(b.b) || b.r < 0 || b.g < 0 || b.b < 0)

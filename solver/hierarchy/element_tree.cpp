@@ -30,8 +30,10 @@ Vec3 polygon_point(const std::array<Vec3, 4>& c, int corner_count, double u, dou
   return c[0] + u * (c[1] - c[0]) + v * (c[2] - c[0]);
 }
 
-void Element::split() {
-  std::call_once(split_once_, [this] {
+bool Element::split() {
+  bool created = false;
+  std::call_once(split_once_, [&] {
+    created = true;
     const auto& c = corners;
     if (corner_count == 4) {
       const Vec3 m01 = 0.5 * (c[0] + c[1]), m12 = 0.5 * (c[1] + c[2]);
@@ -49,6 +51,7 @@ void Element::split() {
       children[0] = make_child(*this, 0, {c[0], m01, m20, Vec3(0.0)});
     }
   });
+  return created;
 }
 
 Hierarchy::Hierarchy(const Scene& scene) : scene_(&scene) {

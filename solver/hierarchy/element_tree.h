@@ -32,8 +32,9 @@ struct Element {
 
   bool is_leaf() const { return !children[0]; }
   Vec3 point(double u, double v) const { return polygon_point(corners, corner_count, u, v); }
-  // Creates the four children once; safe to call from many threads.
-  void split();
+  // Creates the four children once; safe to call from many threads. True for the one call that created
+  // them, so that callers counting elements count each split once.
+  bool split();
 
   // Upper bound of the penumbra weight over this element, computed once (refinement.cpp).
   std::once_flag weight_once;

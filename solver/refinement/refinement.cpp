@@ -491,8 +491,8 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   else if (r_cut || s_cut)
     split = r_cut && (!s_cut || !clearly_smaller(r, s)) ? &r : &s;
   if (split) {
-    if (split->is_leaf()) count_split();
-    split->split();
+    // Two tasks may split the same element at once: only the one whose call created the children counts them.
+    if (split->split()) count_split();
     const auto refine_child = [&](int c, std::vector<Link>& links) {
       if (split == &r)
         refine(*split->children[c], s, links, touching);

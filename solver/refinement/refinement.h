@@ -56,6 +56,8 @@ class Refiner {
   bool refine_again(std::vector<Link>& links, const std::vector<double>& element_brightness);
 
   std::uint64_t rays() const { return rays_.load(); }
+  // Elements of the hierarchy so far (the roots and every child split off), as the memory estimate counts them.
+  std::size_t elements() const { return element_count_.load(); }
   double min_area() const { return min_area_; }
 
   // Kernel k(x,y) = cos(theta_x) cos(theta_y) / (pi r^2), without visibility; 0 behind either surface.

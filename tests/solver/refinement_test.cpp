@@ -4,6 +4,8 @@
 
 #include <memory>
 
+#include <tbb/global_control.h>
+
 #include "solver/plan/effect_plan.h"
 #include "solver/hierarchy/element_tree.h"
 #include "solver/refinement/refinement.h"
@@ -25,6 +27,7 @@ struct Refinement {
   std::unique_ptr<VisibilityOracle> visibility;
   std::unique_ptr<Hierarchy> hierarchy;
   std::vector<Link> links;
+  std::size_t counted_elements = 0;  // the Refiner's own count, which its memory estimate reads
 };
 
 std::unique_ptr<Refinement> refine(const Scene& scene, const SolverSettings& settings) {
@@ -38,6 +41,7 @@ std::unique_ptr<Refinement> refine(const Scene& scene, const SolverSettings& set
   std::vector<double> brightness;
   for (const Patch& p : scene.patches) brightness.push_back(scene.material_of(p).is_emitter() ? 1.0 : 0.0);
   r->links = refiner.refine_all(brightness);
+  r->counted_elements = refiner.elements();
   return r;
 }
 
@@ -129,6 +133,16 @@ TEST(WeightedOracles, RefineMoreInsidePenumbrae) {
     EXPECT_GT(w.penumbra / w.elsewhere, 1.5 * (p.penumbra / p.elsewhere)) << weighted;
     EXPECT_GT(w.penumbra, 1.5 * p.penumbra) << weighted;
   }
+}
+
+// Tasks refining different pairs, or the four children of one element, split the same element at the
+// same moment; the Refiner's count (what the memory budget is checked against) must still be the
+// hierarchy's, counted by walking it. M4's 104 patches make many pairs that share their large patches.
+TEST(ElementCount, RefinerCountsEachSplitOnceOnTwoThreads) {
+  const tbb::global_control two_threads(tbb::global_control::max_allowed_parallelism, 2);
+  const auto r = refine(load_example("m4"), settings_for("tebw", 0.05));
+  EXPECT_GT(r->hierarchy->element_count(), 104u);
+  EXPECT_EQ(r->counted_elements, r->hierarchy->element_count());
 }
 
 }  // namespace
