@@ -96,6 +96,9 @@ void validate_settings(const SolverSettings& s) {
   if (s.max_iterations < 1) throw OptionError(fmt::format("--max-iterations {} must be positive", s.max_iterations));
   if (!(s.gather_eps > 0) || !std::isfinite(s.gather_eps)) throw OptionError(fmt::format("--gather-eps {} must be a positive number", s.gather_eps));
   if (s.gather_rays < 1 || s.gather_rays > 4096) throw OptionError(fmt::format("--gather-rays {} must be in 1..4096", s.gather_rays));
+  if (s.memory_budget_mb != 0 && s.memory_budget_mb <= kFixedBakeMib)
+    throw OptionError(fmt::format("--memory-budget {} must be 0 (automatic) or at least {} MiB: the process itself takes {} MiB before any scene",
+                                  s.memory_budget_mb, kFixedBakeMib + 1, kFixedBakeMib));
 }
 
 void resolve_memory_budget(SolverSettings& settings) {

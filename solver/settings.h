@@ -96,9 +96,10 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "minimum area), with a warning, down to unsubdivided patches"},
       {"memory-budget", &S::memory_budget_mb,
        "budget of the bake's estimated memory in MiB; 0 = automatic: 75% of the memory available when the bake "
-       "starts (MemAvailable, within a container's limit), written to stats.json as the MiB it came to. When reached, "
-       "the same as for --max-links; when even unsubdivided patches exceed it, the bake stops with exit code 7. A "
-       "value above the machine's memory lifts it (and risks the kernel's OOM killer)"},
+       "starts (MemAvailable, within a container's limit), written to stats.json as the MiB it came to; "
+       "otherwise at least 33 (the process itself takes 32 MiB before any scene). When reached, the same as for "
+       "--max-links; when even unsubdivided patches exceed it, the bake stops with exit code 7. A value above the "
+       "machine's memory lifts it (and risks the kernel's OOM killer)"},
       {"transport", &S::transport,
        "form factor a link carries: independent = the mean over a second, fresh draw of sample pairs and rays "
        "(Lambert's point-to-polygon form factor where elements touch), free of the low bias of the samples that "

@@ -24,7 +24,7 @@ constexpr std::uint64_t kIndependentStream = 0x1DE9E;  // seeds the second draw 
 constexpr int kParallelDepth = 6;       // element pairs above this summed depth split into parallel tasks
 // The whole bake's bytes per patch, pair, element, link: 1.2-2.3x ru_maxrss on room938 and halls (docs/results.md, "Scale").
 constexpr std::size_t kBytesPerPatch = 4096, kBytesPerPair = 64, kBytesPerElement = 512, kBytesPerLink = 160;
-constexpr std::size_t kBytesFixed = 32 << 20;  // the process before any scene: libraries, Embree, TBB
+constexpr std::size_t kBytesFixed = kFixedBakeMib << 20;
 
 bool in_front(const Patch& p, const Patch& of, double tolerance) {
   for (int i = 0; i < p.corner_count; ++i)
@@ -547,10 +547,13 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
   // blocked: a scene whose pairs and their links exceed the budget stops here, before they are all listed.
   const std::size_t patches = scene_.patches.size();
   const std::size_t without_pairs = estimated_bake_bytes(patches, 0, element_count_.load(), 0);
-  const std::size_t max_pairs = !budget_.max_bytes ? SIZE_MAX
-                                : budget_.max_bytes > without_pairs
-                                    ? (budget_.max_bytes - without_pairs) / (kBytesPerPair + kBytesPerLink)
-                                    : 0;
+  if (budget_.max_bytes && budget_.max_bytes <= without_pairs)
+    throw MemoryBudgetError(fmt::format(
+        "the scene's {} patches alone need {} MiB with the process's own {} MiB, more than the memory budget of {} MiB "
+        "(--memory-budget)",
+        patches, (without_pairs + (1 << 20) - 1) >> 20, kFixedBakeMib, budget_.max_bytes >> 20));
+  const std::size_t max_pairs =
+      budget_.max_bytes ? (budget_.max_bytes - without_pairs) / (kBytesPerPair + kBytesPerLink) : SIZE_MAX;
   const auto pairs = initial_pairs(scene_, max_pairs);
   if (pairs.size() > max_pairs)
     throw MemoryBudgetError(fmt::format(

@@ -39,6 +39,10 @@ struct RefinementBudget {
   std::size_t max_bytes = 0;     // 0 = unlimited
 };
 
+// The process before any scene (libraries, Embree, TBB), as the memory estimate counts it: a
+// --memory-budget must be more than this to hold any scene at all.
+constexpr std::size_t kFixedBakeMib = 32;
+
 // The whole bake's memory (hierarchy, links, solve, gather, meshes), estimated from what it holds.
 std::size_t estimated_bake_bytes(std::size_t patches, std::size_t pairs, std::size_t elements, std::size_t links);
 

@@ -146,7 +146,8 @@ TEST_F(BadInput, BadOptions) {
   dir_.write("scene.mtl", kLampMtl);
   const std::vector<std::pair<std::string, std::string>> options_and_messages = {
       {"--no-such-option", "--no-such-option"}, {"--eps -1", "--eps -1"}, {"--samples 0", "--samples 0"},
-      {"--oracle xyz", "'xyz'"}};
+      {"--oracle xyz", "'xyz'"},
+      {"--memory-budget 32", "--memory-budget 32 must be 0 (automatic) or at least 33 MiB"}};
   for (const auto& [option, message] : options_and_messages) {
     SCOPED_TRACE(option);
     expect_run_failure(quoted(scene) + " " + option, 2, message);
@@ -332,16 +333,21 @@ TEST(Budgets, MemoryBudgetCoarsensWithAWarning) {
 }
 
 // A budget that not even the unsubdivided patches fit stops the bake with exit code 7, naming the
-// option, and writes nothing.
+// option and what does not fit (room938's 938 patches and their roots need 4.1 MiB beside the process's
+// 32 MiB, its 149,526 facing pairs with their links 32 MiB more), and writes nothing.
 TEST(Budgets, MemoryBudgetBelowTheUnsubdividedSceneStopsWithExitCode7) {
   const TempDir dir;
   const fs::path out = dir.path() / "out";
-  const CommandResult r = run_cli("bake " + quoted(example("cornell")) + " -o " + quoted(out) +
-                                      " --memory-budget 1 --progress plain",
-                                  dir.path(), 60);
-  EXPECT_EQ(r.exit_code, 7) << r.err;
-  EXPECT_TRUE(contains(r.err, "memory budget of 1 MiB (--memory-budget)")) << r.err;
-  EXPECT_FALSE(fs::exists(out));
+  for (const auto& [budget, what] : {std::pair{"34", "the scene's 938 patches alone need 37 MiB"},
+                                      std::pair{"40", "938 patches make more than "}}) {
+    const CommandResult r = run_cli("bake " + quoted(example("room938")) + " -o " + quoted(out) + " --memory-budget " +
+                                        budget + " --progress plain",
+                                    dir.path(), 60);
+    EXPECT_EQ(r.exit_code, 7) << r.err;
+    EXPECT_TRUE(contains(r.err, what)) << r.err;
+    EXPECT_TRUE(contains(r.err, std::string("memory budget of ") + budget + " MiB (--memory-budget)")) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
 }
 
 }  // namespace
