@@ -6,6 +6,13 @@
 #include "solver/errors.h"
 
 namespace penumbra {
+namespace {
+
+nlohmann::json work_json(const VisibilityWork& work) {
+  return {{"rays", work.rays}, {"thread_seconds", work.thread_seconds}, {"rays_per_thread_second", work.rays_per_thread_second()}};
+}
+
+}  // namespace
 
 nlohmann::json settings_json(const SolverSettings& settings) {
   nlohmann::json document = nlohmann::json::object();
@@ -50,6 +57,13 @@ nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan, cons
       // The final gather's work: link directions it evaluates per point, and the shadow rays of every
       // output read so far (vertices at solve time, then probes and texels).
       {"gather", {{"links", s.gathered_links}, {"rays", solution.gather_rays()}}},
+      // Time inside the visibility oracle summed over threads, for rays per second of the visibility work
+      // beside `penumbra bench-rays`: the whole bake's so far, and refinement's alone.
+      {"visibility", [&] {
+         nlohmann::json visibility = work_json(solution.visibility_work());
+         visibility["refine"] = work_json(s.refine_visibility);
+         return visibility;
+       }()},
       {"peak_memory_mib", s.peak_memory_mib},
       {"effects", {{"visibility", plan.trace_visibility}, {"penumbra_weight", plan.weight_penumbrae},
                    {"channels", plan.channels}, {"notes", plan.notes}}},

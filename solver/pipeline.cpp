@@ -167,6 +167,7 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   stats.links = refined.links.size();
   stats.rays = refined.rays;
   stats.elements = refined.elements;
+  if (visibility) stats.refine_visibility = visibility->work();
   stats.iterations = refined.solve.iterations;
   stats.residual = refined.solve.residual;
 

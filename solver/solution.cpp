@@ -13,6 +13,8 @@ Rgb Solution::radiosity_at(int patch, const Vec3& point) const {
 
 std::uint64_t Solution::gather_rays() const { return gather ? gather->rays() : 0; }
 
+VisibilityWork Solution::visibility_work() const { return gather ? gather->visibility_work() : stats.refine_visibility; }
+
 Rgb Solution::object_mean_radiosity(int object, double* area) const {
   if (scene == nullptr) throw Error("object_mean_radiosity: the solution has no scene");
   Rgb weighted_radiosity{0.0};

@@ -12,6 +12,7 @@
 
 #include "solver/reconstruction/leaf.h"
 #include "solver/reconstruction/reconstruction.h"
+#include "solver/refinement/visibility.h"
 #include "solver/scene/scene.h"
 
 namespace penumbra {
@@ -30,6 +31,8 @@ struct SolveStats {
   std::string lower_bound;
   std::size_t patches = 0, elements = 0, leaves = 0, links = 0;
   std::uint64_t rays = 0;
+  // Inside the visibility oracle when refinement ended: every attempt's rays (a coarsened bake's discarded ones too).
+  VisibilityWork refine_visibility;
   std::size_t gathered_links = 0;  // link directions the final gather evaluates at each point
   int iterations = 0;
   double residual = 0;          // bound on the relative error left by stopping: |dB|*rho/(1-rho)/|B|
@@ -51,6 +54,9 @@ struct Solution {
 
   // Shadow rays the final gather has cast so far (it runs whenever an output reads a point).
   std::uint64_t gather_rays() const;
+
+  // Inside the visibility oracle so far: refinement's work and the final gather's.
+  VisibilityWork visibility_work() const;
 
   // Area-weighted mean radiosity of one object's leaves, and its area.
   Rgb object_mean_radiosity(int object, double* area = nullptr) const;

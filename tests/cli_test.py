@@ -111,6 +111,26 @@ class CommandLine(unittest.TestCase):
             self.assertAlmostEqual(point_to_square(1.0), 0.2394564705, places=9)
             self.assertAlmostEqual(float(rows[2]["r"]), 1.0, delta=1e-9)  # the emitter's own Ke
             self.assertTrue(os.path.exists(os.path.join(out, "mesh.ply")))
+            self.assertEqual(stats["visibility"]["rays"], 0)
+
+    def test_stats_time_the_visibility_work(self):
+        with tempfile.TemporaryDirectory() as d:
+            out = os.path.join(d, "out")
+            r = run("bake", example("m3"), "-o", out, "--threads", "2", "--progress", "none")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            with open(os.path.join(out, "stats.json")) as f:
+                stats = json.load(f)
+        visibility, refine = stats["visibility"], stats["visibility"]["refine"]
+        # The oracle's own count against the refiner's and the gather's: every ray either made is timed.
+        self.assertEqual(refine["rays"], stats["rays"])
+        self.assertEqual(visibility["rays"], stats["rays"] + stats["gather"]["rays"])
+        self.assertGreater(stats["gather"]["rays"], 0)
+        self.assertGreater(refine["thread_seconds"], 0)
+        self.assertGreater(visibility["thread_seconds"], refine["thread_seconds"])
+        # Summed over threads, the time inside the oracle fits in the bake's time on its two threads.
+        self.assertLess(visibility["thread_seconds"], 2 * stats["seconds"]["total"])
+        for work in (visibility, refine):
+            self.assertAlmostEqual(work["rays_per_thread_second"] * work["thread_seconds"], work["rays"], delta=1e-6 * work["rays"])
 
 
 if __name__ == "__main__":

@@ -41,6 +41,8 @@ class FinalGather {
 
   std::uint64_t rays() const { return rays_.load(std::memory_order_relaxed); }
   std::size_t gathered_links() const { return gathered_link_count_; }
+  // Everything the visibility oracle has traced: refinement's rays and the gather's so far.
+  VisibilityWork visibility_work() const { return solved_.visibility ? solved_.visibility->work() : VisibilityWork{}; }
 
  private:
   struct GatheredSource {

@@ -2,8 +2,11 @@
 
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
+#include <tbb/cache_aligned_allocator.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <xmmintrin.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -14,6 +17,8 @@
 
 namespace penumbra {
 namespace {
+
+using Clock = std::chrono::steady_clock;
 
 // Embree reports errors through this callback from inside its calls; check_device throws afterwards,
 // since an exception must not unwind through Embree's C frames.
@@ -30,13 +35,24 @@ void check_device(RTCDevice device, const char* what) {
 
 }  // namespace
 
+struct VisibilityOracle::ThreadWork {
+  struct Counts {
+    std::uint64_t rays = 0;
+    Clock::duration traced{0};
+  };
+  // A key per oracle: local() is one thread-specific lookup, with no lock and no shared cache line.
+  tbb::enumerable_thread_specific<Counts, tbb::cache_aligned_allocator<Counts>, tbb::ets_key_per_instance> per_thread;
+};
+
 void enable_flush_to_zero() {
   _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
   _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
 }
 
 VisibilityOracle::VisibilityOracle(const Scene& scene)
-    : centre_(0.5 * (scene.bounds_min + scene.bounds_max)), size_(scene.size() > 0 ? scene.size() : 1.0) {
+    : centre_(0.5 * (scene.bounds_min + scene.bounds_max)),
+      size_(scene.size() > 0 ? scene.size() : 1.0),
+      work_(std::make_unique<ThreadWork>()) {
   // No "threads=N": with TBB, Embree holds that as a process-wide limit on parallelism for the
   // device's lifetime, which left refinement and the gather on one core. Occlusion answers do not
   // depend on how the BVH was built, so the results stay the same bits.
@@ -78,6 +94,7 @@ VisibilityOracle::~VisibilityOracle() {
 
 void VisibilityOracle::visible(const Vec3* from, const Vec3& from_normal, const Vec3* to,
                                const Vec3& to_normal, int count, bool* visible) const {
+  const Clock::time_point start = Clock::now();
   alignas(64) RTCRay16 rays;
   alignas(64) int valid[16];
   for (int i = 0; i < 16; ++i) {
@@ -116,7 +133,20 @@ void VisibilityOracle::visible(const Vec3* from, const Vec3& from_normal, const 
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   rtcOccluded16(valid, scene_, &context, &rays);
   for (int i = 0; i < count; ++i) visible[i] = rays.tfar[i] >= 0;
-  rays_.fetch_add(static_cast<std::uint64_t>(count), std::memory_order_relaxed);
+  ThreadWork::Counts& counts = work_->per_thread.local();
+  counts.traced += Clock::now() - start;
+  counts.rays += static_cast<std::uint64_t>(count);
+}
+
+VisibilityWork VisibilityOracle::work() const {
+  VisibilityWork total;
+  Clock::duration traced{0};
+  for (const ThreadWork::Counts& counts : work_->per_thread) {
+    total.rays += counts.rays;
+    traced += counts.traced;
+  }
+  total.thread_seconds = std::chrono::duration<double>(traced).count();
+  return total;
 }
 
 }  // namespace penumbra

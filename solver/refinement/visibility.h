@@ -2,8 +2,8 @@
 // occlusion rays in bundles of up to 16 (one rtcOccluded16 packet per link's samples).
 #pragma once
 
-#include <atomic>
 #include <cstdint>
+#include <memory>
 
 #include "solver/scene/scene.h"
 
@@ -11,6 +11,13 @@ typedef struct RTCDeviceTy* RTCDevice;
 typedef struct RTCSceneTy* RTCScene;
 
 namespace penumbra {
+
+// Rays traced and the seconds spent tracing them, summed over the threads that traced.
+struct VisibilityWork {
+  std::uint64_t rays = 0;
+  double thread_seconds = 0;
+  double rays_per_thread_second() const { return thread_seconds > 0 ? static_cast<double>(rays) / thread_seconds : 0.0; }
+};
 
 class VisibilityOracle {
  public:
@@ -23,7 +30,8 @@ class VisibilityOracle {
   // are lifted off their surfaces along the given normals by a distance relative to the scene's size.
   void visible(const Vec3* from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal,
                int count, bool* visible) const;
-  std::uint64_t rays_cast() const { return rays_.load(std::memory_order_relaxed); }
+  // What visible() has traced so far, over every thread; each call is timed (two clock reads per packet).
+  VisibilityWork work() const;
 
  private:
   // Embree traces in float. Rays and triangles are handed over in the scene's own frame (centred on
@@ -31,11 +39,12 @@ class VisibilityOracle {
   static constexpr double kOffset = 1e-5;  // end points are lifted this far off their surfaces
   Vec3 to_local(const Vec3& p) const { return (p - centre_) / size_; }
 
+  struct ThreadWork;  // per-thread counters: timing every packet adds no contention between tracing threads
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
   Vec3 centre_;
   double size_;
-  mutable std::atomic<std::uint64_t> rays_{0};
+  std::unique_ptr<ThreadWork> work_;
 };
 
 // Flush denormals to zero in the calling thread, as Embree recommends for tracing threads.
