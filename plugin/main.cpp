@@ -10,6 +10,7 @@
 
 #include "plugin/bake_command.h"
 #include "plugin/batch_command.h"
+#include "plugin/bench_command.h"
 #include "plugin/progress_display.h"
 #include "plugin/study_command.h"
 #include "solver/errors.h"
@@ -33,6 +34,8 @@ int main(int argc, char** argv) {
   penumbra::setup_study(app, study);
   penumbra::BatchCommandOptions batch;
   penumbra::setup_batch(app, batch);
+  penumbra::BenchRaysOptions bench_rays;
+  penumbra::setup_bench_rays(app, bench_rays);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -45,7 +48,10 @@ int main(int argc, char** argv) {
     return report(e.what(), 2);
   }
   penumbra::install_interrupt_handler();
-  const std::string& progress = app.got_subcommand("bake") ? bake.progress : app.got_subcommand("study") ? study.progress : batch.progress;
+  const std::string progress = app.got_subcommand("bake")    ? bake.progress
+                               : app.got_subcommand("study") ? study.progress
+                               : app.got_subcommand("batch") ? batch.progress
+                                                             : "";  // bench-rays reports errors as plain lines
   const bool json = progress == "json";
   const auto fail = [&](const std::string& message, int code) {
     if (json) std::fprintf(stderr, "{\"event\":\"error\",\"exit_code\":%d,\"message\":%s}\n", code,
@@ -55,6 +61,7 @@ int main(int argc, char** argv) {
   try {
     if (app.got_subcommand("bake")) return penumbra::run_bake(bake);
     if (app.got_subcommand("study")) return penumbra::run_study(study);
+    if (app.got_subcommand("bench-rays")) return penumbra::run_bench_rays(bench_rays);
     return penumbra::run_batch_command(batch);
   } catch (const penumbra::OptionError& e) {
     return fail(e.what(), 2);

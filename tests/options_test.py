@@ -1,5 +1,5 @@
 """Each option is defined once: README.md's option tables must say what `penumbra bake --help`,
-`penumbra study --help` and `penumbra batch --help` say (names, defaults, meanings), and stats.json's
+`penumbra study --help`, `penumbra batch --help` and `penumbra bench-rays --help` say (names, defaults, meanings), and stats.json's
 "settings" must hold every solver setting of the run under its option's name."""
 import json
 import os
@@ -83,7 +83,7 @@ def meminfo_mib(key):
 class Options(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        commands = ["bake", "study", "batch"]
+        commands = ["bake", "study", "batch", "bench-rays"]
         cls.help = {command: help_options(command) for command in commands}
         cls.readme = {command: readme_table(f"build/penumbra {command} ") for command in commands}
 
@@ -113,6 +113,9 @@ class Options(unittest.TestCase):
 
     def test_batch_table_is_the_help(self):
         self.check_table("batch")
+
+    def test_bench_rays_table_is_the_help(self):
+        self.check_table("bench-rays")
 
     def test_stats_record_every_solver_setting(self):
         given = {"--oracle": "ceb", "--eps": "0.05", "--transport": "midpoint", "--reconstruction": "smooth",

@@ -6,10 +6,12 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <xmmintrin.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -19,6 +21,8 @@ namespace penumbra {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+constexpr double kOffset = 1e-5;  // end points are lifted this far off their surfaces, in the scene's frame
 
 // Embree reports errors through this callback from inside its calls; check_device throws afterwards,
 // since an exception must not unwind through Embree's C frames.
@@ -31,6 +35,57 @@ void record_embree_error(void*, RTCError, const char* message) {
 void check_device(RTCDevice device, const char* what) {
   if (rtcGetDeviceError(device) != RTC_ERROR_NONE)
     throw Error(fmt::format("Embree failed to {}: {}", what, last_embree_message));
+}
+
+Vec3 in_scene_frame(const Vec3& p, const Vec3& centre, double size) { return (p - centre) / size; }
+
+struct Packet {
+  RTCRay16 rays;
+  alignas(64) int valid[16];
+};
+
+// Up to 16 segments as one packet; normal i of a side is normals[i * normal_stride].
+void fill_packet(const Vec3& centre, double size, const Vec3* from, const Vec3* from_normals, const Vec3* to,
+                 const Vec3* to_normals, int normal_stride, int count, Packet& packet) {
+  RTCRay16& rays = packet.rays;
+  for (int i = 0; i < 16; ++i) {
+    packet.valid[i] = i < count ? -1 : 0;
+    if (i >= count) {
+      rays.org_x[i] = rays.org_y[i] = rays.org_z[i] = 0;
+      rays.dir_x[i] = rays.dir_y[i] = 0;
+      rays.dir_z[i] = 1;
+      rays.tnear[i] = 0;
+      rays.tfar[i] = 0;
+      rays.time[i] = 0;
+      rays.mask[i] = rays.id[i] = rays.flags[i] = 0;
+      continue;
+    }
+    const Vec3 origin = in_scene_frame(from[i], centre, size) + kOffset * from_normals[i * normal_stride];
+    const Vec3 target = in_scene_frame(to[i], centre, size) + kOffset * to_normals[i * normal_stride];
+    const Vec3 direction = target - origin;
+    const double length = glm::length(direction);
+    rays.org_x[i] = static_cast<float>(origin.x);
+    rays.org_y[i] = static_cast<float>(origin.y);
+    rays.org_z[i] = static_cast<float>(origin.z);
+    rays.dir_x[i] = static_cast<float>(direction.x);
+    rays.dir_y[i] = static_cast<float>(direction.y);
+    rays.dir_z[i] = static_cast<float>(direction.z);
+    // The direction spans the segment, so t runs 0..1; stop short of both ends by the offset.
+    const double margin = length > 0 ? kOffset / length : 0.5;
+    rays.tnear[i] = static_cast<float>(std::min(margin, 0.5));
+    rays.tfar[i] = static_cast<float>(std::max(1 - margin, 0.5));
+    rays.time[i] = 0;
+    rays.mask[i] = 0xFFFFFFFFu;
+    rays.id[i] = static_cast<unsigned>(i);
+    rays.flags[i] = 0;
+  }
+}
+
+RTCIntersectContext occlusion_context() {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  return context;
 }
 
 }  // namespace
@@ -74,7 +129,7 @@ VisibilityOracle::VisibilityOracle(const Scene& scene)
     for (int i = 1; i + 1 < p.corner_count; ++i, ++t) {
       const Vec3 corners[3] = {p.corners[0], p.corners[i], p.corners[i + 1]};
       for (int j = 0; j < 3; ++j) {
-        const Vec3 local = to_local(corners[j]);
+        const Vec3 local = in_scene_frame(corners[j], centre_, size_);
         for (int a = 0; a < 3; ++a) vertices[9 * t + 3 * j + a] = static_cast<float>(local[a]);
         indices[3 * t + j] = static_cast<unsigned>(3 * t + j);
       }
@@ -92,47 +147,24 @@ VisibilityOracle::~VisibilityOracle() {
   if (device_) rtcReleaseDevice(device_);
 }
 
-void VisibilityOracle::visible(const Vec3* from, const Vec3& from_normal, const Vec3* to,
-                               const Vec3& to_normal, int count, bool* visible) const {
+void VisibilityOracle::visible(const Vec3* from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal,
+                               int count, bool* visible) const {
+  trace(from, &from_normal, to, &to_normal, 0, count, visible);
+}
+
+void VisibilityOracle::visible(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
+                               int count, bool* visible) const {
+  trace(from, from_normals, to, to_normals, 1, count, visible);
+}
+
+void VisibilityOracle::trace(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
+                             int normal_stride, int count, bool* visible) const {
   const Clock::time_point start = Clock::now();
-  alignas(64) RTCRay16 rays;
-  alignas(64) int valid[16];
-  for (int i = 0; i < 16; ++i) {
-    valid[i] = i < count ? -1 : 0;
-    if (i >= count) {
-      rays.org_x[i] = rays.org_y[i] = rays.org_z[i] = 0;
-      rays.dir_x[i] = rays.dir_y[i] = 0;
-      rays.dir_z[i] = 1;
-      rays.tnear[i] = 0;
-      rays.tfar[i] = 0;
-      rays.time[i] = 0;
-      rays.mask[i] = rays.id[i] = rays.flags[i] = 0;
-      continue;
-    }
-    const Vec3 origin = to_local(from[i]) + kOffset * from_normal;
-    const Vec3 target = to_local(to[i]) + kOffset * to_normal;
-    const Vec3 direction = target - origin;
-    const double length = glm::length(direction);
-    rays.org_x[i] = static_cast<float>(origin.x);
-    rays.org_y[i] = static_cast<float>(origin.y);
-    rays.org_z[i] = static_cast<float>(origin.z);
-    rays.dir_x[i] = static_cast<float>(direction.x);
-    rays.dir_y[i] = static_cast<float>(direction.y);
-    rays.dir_z[i] = static_cast<float>(direction.z);
-    // The direction spans the segment, so t runs 0..1; stop short of both ends by the offset.
-    const double margin = length > 0 ? kOffset / length : 0.5;
-    rays.tnear[i] = static_cast<float>(std::min(margin, 0.5));
-    rays.tfar[i] = static_cast<float>(std::max(1 - margin, 0.5));
-    rays.time[i] = 0;
-    rays.mask[i] = 0xFFFFFFFFu;
-    rays.id[i] = static_cast<unsigned>(i);
-    rays.flags[i] = 0;
-  }
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  rtcOccluded16(valid, scene_, &context, &rays);
-  for (int i = 0; i < count; ++i) visible[i] = rays.tfar[i] >= 0;
+  alignas(64) Packet packet;
+  fill_packet(centre_, size_, from, from_normals, to, to_normals, normal_stride, count, packet);
+  RTCIntersectContext context = occlusion_context();
+  rtcOccluded16(packet.valid, scene_, &context, &packet.rays);
+  for (int i = 0; i < count; ++i) visible[i] = packet.rays.tfar[i] >= 0;
   ThreadWork::Counts& counts = work_->per_thread.local();
   counts.traced += Clock::now() - start;
   counts.rays += static_cast<std::uint64_t>(count);
@@ -147,6 +179,36 @@ VisibilityWork VisibilityOracle::work() const {
   }
   total.thread_seconds = std::chrono::duration<double>(traced).count();
   return total;
+}
+
+double VisibilityOracle::trace_plain(OcclusionCall call, const Vec3* from, const Vec3* from_normals, const Vec3* to,
+                                     const Vec3* to_normals, std::size_t count, bool* visible) const {
+  std::vector<Packet> packets((count + 15) / 16);
+  for (std::size_t p = 0; p < packets.size(); ++p) {
+    const std::size_t first = 16 * p;
+    fill_packet(centre_, size_, from + first, from_normals + first, to + first, to_normals + first, 1,
+                static_cast<int>(std::min<std::size_t>(16, count - first)), packets[p]);
+  }
+  RTCIntersectContext context = occlusion_context();
+  if (call == OcclusionCall::packet16) {
+    const Clock::time_point start = Clock::now();
+    for (Packet& packet : packets) rtcOccluded16(packet.valid, scene_, &context, &packet.rays);
+    const Clock::duration traced = Clock::now() - start;
+    for (std::size_t i = 0; i < count; ++i) visible[i] = packets[i / 16].rays.tfar[i % 16] >= 0;
+    return std::chrono::duration<double>(traced).count();
+  }
+  std::vector<RTCRay> rays(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const RTCRay16& lanes = packets[i / 16].rays;
+    const std::size_t k = i % 16;
+    rays[i] = {lanes.org_x[k], lanes.org_y[k], lanes.org_z[k], lanes.tnear[k], lanes.dir_x[k], lanes.dir_y[k],
+               lanes.dir_z[k], lanes.time[k], lanes.tfar[k], lanes.mask[k], lanes.id[k], lanes.flags[k]};
+  }
+  const Clock::time_point start = Clock::now();
+  for (RTCRay& ray : rays) rtcOccluded1(scene_, &context, &ray);
+  const Clock::duration traced = Clock::now() - start;
+  for (std::size_t i = 0; i < count; ++i) visible[i] = rays[i].tfar >= 0;
+  return std::chrono::duration<double>(traced).count();
 }
 
 }  // namespace penumbra

@@ -2,6 +2,7 @@
 // occlusion rays in bundles of up to 16 (one rtcOccluded16 packet per link's samples).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 
@@ -19,6 +20,9 @@ struct VisibilityWork {
   double rays_per_thread_second() const { return thread_seconds > 0 ? static_cast<double>(rays) / thread_seconds : 0.0; }
 };
 
+// The plain Embree calls that `penumbra bench-rays` times beside visible().
+enum class OcclusionCall { packet16, single };
+
 class VisibilityOracle {
  public:
   explicit VisibilityOracle(const Scene& scene);
@@ -30,18 +34,28 @@ class VisibilityOracle {
   // are lifted off their surfaces along the given normals by a distance relative to the scene's size.
   void visible(const Vec3* from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal,
                int count, bool* visible) const;
+  // The same with a normal per segment, for segments between unrelated surfaces (bench-rays --random).
+  void visible(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
+               int count, bool* visible) const;
   // What visible() has traced so far, over every thread; each call is timed (two clock reads per packet).
   VisibilityWork work() const;
 
+  // bench-rays' plain Embree loop: the packets visible() builds for these segments, per-segment normals,
+  // traced as they are by rtcOccluded16 or lane by lane by rtcOccluded1. Writes the answers as visible()
+  // does and returns the seconds inside those Embree calls alone (not counted in work()).
+  double trace_plain(OcclusionCall call, const Vec3* from, const Vec3* from_normals, const Vec3* to,
+                     const Vec3* to_normals, std::size_t count, bool* visible) const;
+
  private:
-  // Embree traces in float. Rays and triangles are handed over in the scene's own frame (centred on
-  // its bounds, unit size), so that a scene scaled by any factor rounds to the same floats.
-  static constexpr double kOffset = 1e-5;  // end points are lifted this far off their surfaces
-  Vec3 to_local(const Vec3& p) const { return (p - centre_) / size_; }
+  // normal_stride 0: one normal for every segment; 1: one each.
+  void trace(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals, int normal_stride,
+             int count, bool* visible) const;
 
   struct ThreadWork;  // per-thread counters: timing every packet adds no contention between tracing threads
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
+  // Embree traces in float. Rays and triangles are handed over in the scene's own frame (centred on
+  // its bounds, unit size), so that a scene scaled by any factor rounds to the same floats.
   Vec3 centre_;
   double size_;
   std::unique_ptr<ThreadWork> work_;

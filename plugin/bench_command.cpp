@@ -1,0 +1,224 @@
+#include "plugin/bench_command.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <tbb/combinable.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include "solver/errors.h"
+#include "solver/hierarchy/element_tree.h"
+#include "solver/pipeline.h"
+#include "solver/refinement/sampling.h"
+#include "solver/refinement/visibility.h"
+
+namespace penumbra {
+namespace {
+
+constexpr std::size_t kChunk = 4096;       // segments drawn, traced and timed together (256 packets)
+constexpr std::uint64_t kSeed = 0xBE4C4;   // the same segments on every run, path and thread count
+constexpr int kDrawAttempts = 1000;        // draws of a patch pair, or of points on one, before giving up
+
+struct Segments {
+  std::vector<Vec3> from, from_normal, to, to_normal;
+};
+
+// Segments between uniform points of two patches drawn by area, each point in front of the other's
+// patch, as the refiner's pairs face each other. --coherent: the 16 segments of a packet join one pair
+// (one link's bundle); --random: each segment its own pair.
+class SegmentDrawer {
+ public:
+  explicit SegmentDrawer(const Scene& scene) : scene_(scene) {
+    double total = 0;
+    for (const Patch& p : scene.patches) cumulative_area_.push_back(total += p.area);
+  }
+
+  // Segments [first, first + count) of the run, first a multiple of kChunk.
+  void draw(std::size_t first, std::size_t count, bool coherent, Segments& out) const {
+    SampleRng rng(mix_seed(kSeed, first / kChunk));
+    for (auto* v : {&out.from, &out.from_normal, &out.to, &out.to_normal}) v->resize(count);
+    int p = 0, q = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      Vec3 x, y;
+      if (!coherent || i % 16 == 0) {
+        draw_pair(rng, p, q, x, y);
+      } else if (!draw_facing_points(rng, p, q, x, y)) {
+        // The pair faces only in a sliver: repeat the packet's first segment rather than loop on.
+        x = out.from[i - i % 16];
+        y = out.to[i - i % 16];
+      }
+      out.from[i] = x;
+      out.to[i] = y;
+      out.from_normal[i] = scene_.patches[p].normal;
+      out.to_normal[i] = scene_.patches[q].normal;
+    }
+  }
+
+ private:
+  int patch(SampleRng& rng) const {
+    const double a = rng.uniform() * cumulative_area_.back();
+    const auto it = std::upper_bound(cumulative_area_.begin(), cumulative_area_.end(), a);
+    return static_cast<int>(std::min<std::size_t>(it - cumulative_area_.begin(), cumulative_area_.size() - 1));
+  }
+
+  Vec3 point(int p, SampleRng& rng) const {
+    const Patch& patch = scene_.patches[p];
+    const double u = rng.uniform(), v = rng.uniform();
+    return polygon_point(patch.corners, patch.corner_count, u, v);
+  }
+
+  bool draw_facing_points(SampleRng& rng, int p, int q, Vec3& x, Vec3& y) const {
+    for (int attempt = 0; attempt < kDrawAttempts; ++attempt) {
+      x = point(p, rng);
+      y = point(q, rng);
+      if (glm::dot(y - x, scene_.patches[p].normal) > 0 && glm::dot(x - y, scene_.patches[q].normal) > 0) return true;
+    }
+    return false;
+  }
+
+  void draw_pair(SampleRng& rng, int& p, int& q, Vec3& x, Vec3& y) const {
+    for (int attempt = 0; attempt < kDrawAttempts; ++attempt) {
+      p = patch(rng);
+      q = patch(rng);
+      if (p != q && draw_facing_points(rng, p, q, x, y)) return;
+    }
+    throw InputError(scene_.path, 0, fmt::format("bench-rays: no two patches faced each other in {} draws", kDrawAttempts));
+  }
+
+  const Scene& scene_;
+  std::vector<double> cumulative_area_;
+};
+
+struct PathResult {
+  const char* name;
+  std::uint64_t rays = 0;
+  double thread_seconds = 0;
+  std::uint64_t blocked = 0;
+  std::uint64_t disagreements = 0;  // segments answered otherwise than by visible() (the plain loops only)
+  double rays_per_thread_second() const { return thread_seconds > 0 ? static_cast<double>(rays) / thread_seconds : 0.0; }
+};
+
+// Runs trace(chunk segments, answers) over every chunk on the threads allowed; returns the seconds it reports.
+template <class Trace>
+double over_chunks(const SegmentDrawer& drawer, std::size_t segments, bool coherent, Trace trace) {
+  tbb::combinable<double> seconds;
+  const std::size_t chunks = (segments + kChunk - 1) / kChunk;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const auto& range) {
+    enable_flush_to_zero();
+    Segments s;
+    for (std::size_t c = range.begin(); c != range.end(); ++c) {
+      const std::size_t first = c * kChunk, count = std::min(kChunk, segments - first);
+      drawer.draw(first, count, coherent, s);
+      seconds.local() += trace(first, count, s);
+    }
+  });
+  return seconds.combine(std::plus<double>());
+}
+
+}  // namespace
+
+void setup_bench_rays(CLI::App& app, BenchRaysOptions& o) {
+  CLI::App* bench = app.add_subcommand(
+      "bench-rays", "Time occlusion rays on a scene's Embree BVH: the bake's VisibilityOracle beside plain rtcOccluded16/1");
+  bench->add_option("scene", o.scene, "OBJ scene")->required()->check(CLI::ExistingFile);
+  bench->add_option("--rays", o.rays, "segments each of the three paths traces (at least 1)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  o.solver.add_to(*bench, {"threads"});
+  bench->add_flag("--coherent", o.coherent,
+                  "the 16 segments of each packet join one patch pair, as one link's bundle does (the default)");
+  bench->add_flag("--random", o.random, "every segment joins a patch pair of its own: incoherent packets");
+  bench->add_flag("--json", o.json, "print one JSON line on stdout instead of the table");
+}
+
+int run_bench_rays(const BenchRaysOptions& o) {
+  const SolverSettings settings = o.solver.settings();
+  validate_settings(settings);
+  if (o.coherent && o.random) throw OptionError("bench-rays: give --coherent or --random, not both");
+  std::optional<tbb::global_control> thread_limit;
+  if (settings.threads > 0) thread_limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(settings.threads));
+  const std::size_t threads = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
+  const Scene scene = load_obj(o.scene);
+  std::size_t triangles = 0;
+  for (const Patch& p : scene.patches) triangles += p.corner_count - 2;
+  const VisibilityOracle oracle(scene);
+  const SegmentDrawer drawer(scene);
+  const bool coherent = !o.random;
+  const std::size_t n = o.rays;
+
+  // visible() first: its answers are what the plain loops are held to.
+  std::vector<char> reference(n);
+  over_chunks(drawer, n, coherent, [&](std::size_t first, std::size_t count, const Segments& s) {
+    bool answers[16];
+    for (std::size_t k = 0; k < count; k += 16) {
+      const int lanes = static_cast<int>(std::min<std::size_t>(16, count - k));
+      if (coherent)
+        oracle.visible(&s.from[k], s.from_normal[k], &s.to[k], s.to_normal[k], lanes, answers);
+      else
+        oracle.visible(&s.from[k], &s.from_normal[k], &s.to[k], &s.to_normal[k], lanes, answers);
+      std::copy(answers, answers + lanes, reference.begin() + static_cast<std::ptrdiff_t>(first + k));
+    }
+    return 0.0;
+  });
+  const VisibilityWork work = oracle.work();
+  PathResult visible{"visible"};
+  visible.rays = work.rays;
+  visible.thread_seconds = work.thread_seconds;
+  visible.blocked = static_cast<std::uint64_t>(std::count(reference.begin(), reference.end(), 0));
+
+  std::vector<PathResult> results{visible};
+  for (const auto& [call, name] : {std::pair{OcclusionCall::packet16, "occluded16"}, std::pair{OcclusionCall::single, "occluded1"}}) {
+    PathResult r{name};
+    std::atomic<std::uint64_t> rays{0}, blocked{0}, disagreements{0};
+    r.thread_seconds = over_chunks(drawer, n, coherent, [&](std::size_t first, std::size_t count, const Segments& s) {
+      const std::unique_ptr<bool[]> answers(new bool[count]);
+      const double seconds = oracle.trace_plain(call, s.from.data(), s.from_normal.data(), s.to.data(),
+                                                s.to_normal.data(), count, answers.get());
+      std::uint64_t chunk_blocked = 0, chunk_disagreements = 0;
+      for (std::size_t i = 0; i < count; ++i) {
+        chunk_blocked += !answers[i];
+        chunk_disagreements += answers[i] != reference[first + i];
+      }
+      rays += count;
+      blocked += chunk_blocked;
+      disagreements += chunk_disagreements;
+      return seconds;
+    });
+    r.rays = rays;
+    r.blocked = blocked;
+    r.disagreements = disagreements;
+    results.push_back(r);
+  }
+
+  const char* mode = coherent ? "coherent" : "random";
+  if (o.json) {
+    nlohmann::json paths = nlohmann::json::object();
+    for (const PathResult& r : results) {
+      paths[r.name] = {{"rays", r.rays}, {"thread_seconds", r.thread_seconds}, {"rays_per_thread_second", r.rays_per_thread_second()},
+                       {"blocked", r.blocked}};
+      if (&r != &results.front()) paths[r.name]["disagreements"] = r.disagreements;
+    }
+    const nlohmann::json line = {{"scene", o.scene}, {"triangles", triangles}, {"segments", n}, {"mode", mode},
+                                 {"threads", threads}, {"paths", paths}};
+    std::printf("%s\n", line.dump().c_str());
+    return 0;
+  }
+  std::printf("%s: %zu triangles, %zu segments (%s), %zu threads\n", o.scene.c_str(), triangles, n,
+              coherent ? "coherent: 16 per patch pair" : "random: a patch pair each", threads);
+  std::printf("%-12s %22s %14s %12s %14s\n", "path", "Mrays/s per thread", "thread s", "blocked", "disagreements");
+  for (const PathResult& r : results)
+    std::printf("%-12s %22.2f %14.3f %12llu %14s\n", r.name, r.rays_per_thread_second() / 1e6, r.thread_seconds,
+                static_cast<unsigned long long>(r.blocked),
+                &r == &results.front() ? "(reference)" : std::to_string(r.disagreements).c_str());
+  return 0;
+}
+
+}  // namespace penumbra
