@@ -197,13 +197,14 @@ fs::path write_cornell_probes(const TempDir& dir) {
 
 std::string cornell_bake(const fs::path& outdir, const std::string& options, const fs::path& probes) {
   return "bake " + quoted(example("cornell")) + " -o " + quoted(outdir) + " --eps 0.05 --vertex-colors --probe " +
-         quoted(probes) + " --progress plain " + options;
+         quoted(probes) + " --lightmaps --lightmap-res 32 --progress plain " + options;
 }
 
 nlohmann::json objects_of(const fs::path& stats) { return nlohmann::json::parse(read_text(stats)).at("objects"); }
 
-// The same bake twice, and on 1 and 2 threads: the same objects' radiosity and the same mesh bytes.
-// Every number written (mesh vertices and radiosity, probes) is finite.
+// The same bake twice, and on 1 and 2 threads: the same objects' radiosity and the same mesh, probe and
+// lightmap bytes (--threads bounds the rasteriser's texel gathering too). Every number written (mesh
+// vertices and radiosity, probes) is finite.
 TEST(Outputs, DeterministicAcrossRunsAndThreadsAndFinite) {
   const TempDir dir;
   const fs::path probes = write_cornell_probes(dir);
@@ -215,6 +216,13 @@ TEST(Outputs, DeterministicAcrossRunsAndThreadsAndFinite) {
     EXPECT_EQ(objects_of(a / "stats.json"), objects_of(other / "stats.json")) << other;
     EXPECT_TRUE(read_text(a / "mesh.ply") == read_text(other / "mesh.ply")) << other << "/mesh.ply differs";
     EXPECT_TRUE(read_text(a / "probe.csv") == read_text(other / "probe.csv")) << other << "/probe.csv differs";
+    std::size_t lightmaps = 0;
+    for (const auto& entry : fs::directory_iterator(a / "lightmaps")) {
+      ++lightmaps;
+      const fs::path same = other / "lightmaps" / entry.path().filename();
+      EXPECT_TRUE(read_text(entry.path()) == read_text(same)) << same << " differs";
+    }
+    EXPECT_GT(lightmaps, 0u);
   }
 
   const PlyMesh mesh = read_ply(a / "mesh.ply");
