@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -33,10 +34,11 @@ struct Segments {
 
 // Segments between uniform points of two patches drawn by area, each point in front of the other's
 // patch, as the refiner's pairs face each other. --coherent: the 16 segments of a packet join one pair
-// (one link's bundle); --random: each segment its own pair.
+// of elements, as one link's bundle does: cells of side 2^-depth of the two patches' unit squares (the
+// element tree's depth, on quads exactly); --random: each segment its own pair of patches.
 class SegmentDrawer {
  public:
-  explicit SegmentDrawer(const Scene& scene) : scene_(scene) {
+  SegmentDrawer(const Scene& scene, int depth) : scene_(scene), cells_per_side_(1 << depth) {
     double total = 0;
     for (const Patch& p : scene.patches) cumulative_area_.push_back(total += p.area);
   }
@@ -45,55 +47,69 @@ class SegmentDrawer {
   void draw(std::size_t first, std::size_t count, bool coherent, Segments& out) const {
     SampleRng rng(mix_seed(kSeed, first / kChunk));
     for (auto* v : {&out.from, &out.from_normal, &out.to, &out.to_normal}) v->resize(count);
-    int p = 0, q = 0;
+    Cell a, b;
     for (std::size_t i = 0; i < count; ++i) {
       Vec3 x, y;
-      if (!coherent || i % 16 == 0) {
-        draw_pair(rng, p, q, x, y);
-      } else if (!draw_facing_points(rng, p, q, x, y)) {
-        // The pair faces only in a sliver: repeat the packet's first segment rather than loop on.
+      if (!coherent) {
+        draw_pair(rng, 1, a, b, x, y);
+      } else if (i % 16 == 0) {
+        draw_pair(rng, cells_per_side_, a, b, x, y);
+      } else if (!draw_facing_points(rng, a, b, x, y)) {
+        // The cells face each other only in a sliver: repeat the packet's first segment rather than loop on.
         x = out.from[i - i % 16];
         y = out.to[i - i % 16];
       }
       out.from[i] = x;
       out.to[i] = y;
-      out.from_normal[i] = scene_.patches[p].normal;
-      out.to_normal[i] = scene_.patches[q].normal;
+      out.from_normal[i] = scene_.patches[a.patch].normal;
+      out.to_normal[i] = scene_.patches[b.patch].normal;
     }
   }
 
  private:
-  int patch(SampleRng& rng) const {
+  struct Cell {
+    int patch = 0;
+    double u0 = 0, v0 = 0, side = 1;  // [u0, u0 + side) x [v0, v0 + side) of the patch's unit square
+  };
+
+  Cell cell(SampleRng& rng, int cells_per_side) const {
     const double a = rng.uniform() * cumulative_area_.back();
     const auto it = std::upper_bound(cumulative_area_.begin(), cumulative_area_.end(), a);
-    return static_cast<int>(std::min<std::size_t>(it - cumulative_area_.begin(), cumulative_area_.size() - 1));
+    Cell c;
+    c.patch = static_cast<int>(std::min<std::size_t>(it - cumulative_area_.begin(), cumulative_area_.size() - 1));
+    c.side = 1.0 / cells_per_side;
+    c.u0 = std::floor(rng.uniform() * cells_per_side) * c.side;
+    c.v0 = std::floor(rng.uniform() * cells_per_side) * c.side;
+    return c;
   }
 
-  Vec3 point(int p, SampleRng& rng) const {
-    const Patch& patch = scene_.patches[p];
-    const double u = rng.uniform(), v = rng.uniform();
+  Vec3 point(const Cell& c, SampleRng& rng) const {
+    const Patch& patch = scene_.patches[c.patch];
+    const double u = c.u0 + c.side * rng.uniform(), v = c.v0 + c.side * rng.uniform();
     return polygon_point(patch.corners, patch.corner_count, u, v);
   }
 
-  bool draw_facing_points(SampleRng& rng, int p, int q, Vec3& x, Vec3& y) const {
+  bool draw_facing_points(SampleRng& rng, const Cell& a, const Cell& b, Vec3& x, Vec3& y) const {
     for (int attempt = 0; attempt < kDrawAttempts; ++attempt) {
-      x = point(p, rng);
-      y = point(q, rng);
-      if (glm::dot(y - x, scene_.patches[p].normal) > 0 && glm::dot(x - y, scene_.patches[q].normal) > 0) return true;
+      x = point(a, rng);
+      y = point(b, rng);
+      if (glm::dot(y - x, scene_.patches[a.patch].normal) > 0 && glm::dot(x - y, scene_.patches[b.patch].normal) > 0)
+        return true;
     }
     return false;
   }
 
-  void draw_pair(SampleRng& rng, int& p, int& q, Vec3& x, Vec3& y) const {
+  void draw_pair(SampleRng& rng, int cells_per_side, Cell& a, Cell& b, Vec3& x, Vec3& y) const {
     for (int attempt = 0; attempt < kDrawAttempts; ++attempt) {
-      p = patch(rng);
-      q = patch(rng);
-      if (p != q && draw_facing_points(rng, p, q, x, y)) return;
+      a = cell(rng, cells_per_side);
+      b = cell(rng, cells_per_side);
+      if (a.patch != b.patch && draw_facing_points(rng, a, b, x, y)) return;
     }
     throw InputError(scene_.path, 0, fmt::format("bench-rays: no two patches faced each other in {} draws", kDrawAttempts));
   }
 
   const Scene& scene_;
+  int cells_per_side_;
   std::vector<double> cumulative_area_;
 };
 
@@ -136,6 +152,10 @@ void setup_bench_rays(CLI::App& app, BenchRaysOptions& o) {
   bench->add_flag("--coherent", o.coherent,
                   "the 16 segments of each packet join one patch pair, as one link's bundle does (the default)");
   bench->add_flag("--random", o.random, "every segment joins a patch pair of its own: incoherent packets");
+  bench->add_option("--depth", o.depth,
+                    "coherent packets join two elements this deep in their patches' element trees (cells of side "
+                    "2^-depth), as a link at that depth does; 0 = whole patches")
+      ->capture_default_str();
   bench->add_flag("--json", o.json, "print one JSON line on stdout instead of the table");
 }
 
@@ -143,6 +163,7 @@ int run_bench_rays(const BenchRaysOptions& o) {
   const SolverSettings settings = o.solver.settings();
   validate_settings(settings);
   if (o.coherent && o.random) throw OptionError("bench-rays: give --coherent or --random, not both");
+  if (o.depth < 0 || o.depth > 16) throw OptionError(fmt::format("--depth {} must be in 0..16", o.depth));
   std::optional<tbb::global_control> thread_limit;
   if (settings.threads > 0) thread_limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(settings.threads));
   const std::size_t threads = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
@@ -150,7 +171,7 @@ int run_bench_rays(const BenchRaysOptions& o) {
   std::size_t triangles = 0;
   for (const Patch& p : scene.patches) triangles += p.corner_count - 2;
   const VisibilityOracle oracle(scene);
-  const SegmentDrawer drawer(scene);
+  const SegmentDrawer drawer(scene, o.depth);
   const bool coherent = !o.random;
   const std::size_t n = o.rays;
 
@@ -207,12 +228,14 @@ int run_bench_rays(const BenchRaysOptions& o) {
       if (&r != &results.front()) paths[r.name]["disagreements"] = r.disagreements;
     }
     const nlohmann::json line = {{"scene", o.scene}, {"triangles", triangles}, {"segments", n}, {"mode", mode},
-                                 {"threads", threads}, {"paths", paths}};
+                                 {"depth", o.depth}, {"threads", threads}, {"paths", paths}};
     std::printf("%s\n", line.dump().c_str());
     return 0;
   }
-  std::printf("%s: %zu triangles, %zu segments (%s), %zu threads\n", o.scene.c_str(), triangles, n,
-              coherent ? "coherent: 16 per patch pair" : "random: a patch pair each", threads);
+  const std::string packets = coherent ? fmt::format("coherent: 16 per pair of depth-{} elements", o.depth)
+                                       : std::string("random: a patch pair each");
+  std::printf("%s: %zu triangles, %zu segments (%s), %zu threads\n", o.scene.c_str(), triangles, n, packets.c_str(),
+              threads);
   std::printf("%-12s %22s %14s %12s %14s\n", "path", "Mrays/s per thread", "thread s", "blocked", "disagreements");
   for (const PathResult& r : results)
     std::printf("%-12s %22.2f %14.3f %12llu %14s\n", r.name, r.rays_per_thread_second() / 1e6, r.thread_seconds,

@@ -1,4 +1,4 @@
-// `penumbra bench-rays SCENE.obj [--rays N] [--threads T] [--coherent|--random] [--json]`: occlusion
+// `penumbra bench-rays SCENE.obj [--rays N] [--threads T] [--coherent|--random] [--depth D] [--json]`: occlusion
 // throughput on the scene's own Embree BVH, as the bake builds it, through VisibilityOracle::visible()
 // (what the bake calls) and through plain rtcOccluded16 and rtcOccluded1 loops on the same segments;
 // rays per second per thread of each, and whether their answers agree on every segment.
@@ -19,6 +19,7 @@ struct BenchRaysOptions {
   SolverOptions solver;          // --threads, as bake takes it
   bool coherent = false;         // --coherent, the default: the 16 segments of a packet share a patch pair
   bool random = false;           // --random: every segment its own patch pair
+  int depth = 0;                 // coherent packets join cells of side 2^-depth of their patches
   bool json = false;             // one JSON line on stdout instead of the table
 };
 

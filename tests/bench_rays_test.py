@@ -36,27 +36,28 @@ class BenchRays(unittest.TestCase):
 
     def test_three_paths_agree_on_every_segment_of_the_cornell_box(self):
         rays = 20011  # not a multiple of 16: the last packet is partly empty
-        for mode in ("coherent", "random"):
+        for mode, depth in (("coherent", "0"), ("coherent", "5"), ("random", "0")):
             blocked = set()
             for threads in ("1", "2"):
-                result = self.bench("cornell", "--rays", str(rays), "--threads", threads, "--" + mode)
+                result = self.bench("cornell", "--rays", str(rays), "--threads", threads, "--" + mode, "--depth", depth)
                 self.assertEqual(result["segments"], rays)
                 self.assertEqual(result["mode"], mode)
+                self.assertEqual(result["depth"], int(depth))
                 self.assertEqual(result["threads"], int(threads))
                 self.assertEqual(result["triangles"], obj_triangles(example("cornell")))
                 paths = result["paths"]
                 self.assertEqual(set(paths), PATHS)
                 for name, path in paths.items():
-                    self.assertEqual(path["rays"], rays, (mode, name))
+                    self.assertEqual(path["rays"], rays, (mode, depth, name))
                     self.assertGreater(path["thread_seconds"], 0, (mode, name))
                     self.assertAlmostEqual(path["rays_per_thread_second"] * path["thread_seconds"], rays, delta=1e-6 * rays)
                     blocked.add(path["blocked"])
                 for name in ("occluded16", "occluded1"):
-                    self.assertEqual(paths[name]["disagreements"], 0, (mode, name))
+                    self.assertEqual(paths[name]["disagreements"], 0, (mode, depth, name))
             # The same segments on any thread count, answered alike by every path; the blocks and the
             # light's edges hide some of them.
-            self.assertEqual(len(blocked), 1, (mode, blocked))
-            self.assertTrue(0 < blocked.pop() < rays, mode)
+            self.assertEqual(len(blocked), 1, (mode, depth, blocked))
+            self.assertTrue(0 < blocked.pop() < rays, (mode, depth))
 
     def test_nothing_is_blocked_between_two_facing_squares(self):
         for mode in ("--coherent", "--random"):
@@ -73,7 +74,7 @@ class BenchRays(unittest.TestCase):
         self.assertIn("Mrays/s per thread", r.stdout)
 
     def test_bad_arguments_are_usage_errors(self):
-        for bad in (["--rays", "0"], ["--rays", "many"], ["--coherent", "--random"], ["--threads", "-1"]):
+        for bad in (["--rays", "0"], ["--rays", "many"], ["--coherent", "--random"], ["--threads", "-1"], ["--depth", "17"]):
             r = run("bench-rays", example("m1"), *bad)
             self.assertEqual(r.returncode, 2, (bad, r.stderr))
             self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
