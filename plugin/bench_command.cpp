@@ -89,21 +89,28 @@ class SegmentDrawer {
     return polygon_point(patch.corners, patch.corner_count, u, v);
   }
 
+  bool faces(const Cell& a, const Vec3& x, const Cell& b, const Vec3& y) const {
+    return glm::dot(y - x, scene_.patches[a.patch].normal) > 0 && glm::dot(x - y, scene_.patches[b.patch].normal) > 0;
+  }
+
   bool draw_facing_points(SampleRng& rng, const Cell& a, const Cell& b, Vec3& x, Vec3& y) const {
     for (int attempt = 0; attempt < kDrawAttempts; ++attempt) {
       x = point(a, rng);
       y = point(b, rng);
-      if (glm::dot(y - x, scene_.patches[a.patch].normal) > 0 && glm::dot(x - y, scene_.patches[b.patch].normal) > 0)
-        return true;
+      if (faces(a, x, b, y)) return true;
     }
     return false;
   }
 
+  // New cells for every point pair, so that the accepted segments are uniform over the facing pairs of
+  // points by area (a pair of cells that never face costs one draw, not kDrawAttempts).
   void draw_pair(SampleRng& rng, int cells_per_side, Cell& a, Cell& b, Vec3& x, Vec3& y) const {
     for (int attempt = 0; attempt < kDrawAttempts; ++attempt) {
       a = cell(rng, cells_per_side);
       b = cell(rng, cells_per_side);
-      if (a.patch != b.patch && draw_facing_points(rng, a, b, x, y)) return;
+      x = point(a, rng);
+      y = point(b, rng);
+      if (a.patch != b.patch && faces(a, x, b, y)) return;
     }
     throw InputError(scene_.path, 0, fmt::format("bench-rays: no two patches faced each other in {} draws", kDrawAttempts));
   }
@@ -150,7 +157,8 @@ void setup_bench_rays(CLI::App& app, BenchRaysOptions& o) {
       ->check(CLI::PositiveNumber);
   o.solver.add_to(*bench, {"threads"});
   bench->add_flag("--coherent", o.coherent,
-                  "the 16 segments of each packet join one patch pair, as one link's bundle does (the default)");
+                  "the 16 segments of each packet join one pair of patches (of elements with --depth), as one link's "
+                  "bundle does (the default)");
   bench->add_flag("--random", o.random, "every segment joins a patch pair of its own: incoherent packets");
   bench->add_option("--depth", o.depth,
                     "coherent packets join two elements this deep in their patches' element trees (cells of side "

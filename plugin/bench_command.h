@@ -17,7 +17,7 @@ struct BenchRaysOptions {
   std::string scene;
   std::size_t rays = 4'000'000;  // segments traced by each of the three paths
   SolverOptions solver;          // --threads, as bake takes it
-  bool coherent = false;         // --coherent, the default: the 16 segments of a packet share a patch pair
+  bool coherent = false;         // --coherent, the default: the 16 segments of a packet share a pair of patches or elements
   bool random = false;           // --random: every segment its own patch pair
   int depth = 0;                 // coherent packets join cells of side 2^-depth of their patches
   bool json = false;             // one JSON line on stdout instead of the table
