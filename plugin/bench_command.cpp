@@ -123,16 +123,18 @@ class SegmentDrawer {
 struct PathResult {
   const char* name;
   std::uint64_t rays = 0;
-  double thread_seconds = 0;
+  double thread_seconds = 0;      // steady clock, summed over threads
+  double thread_cpu_seconds = 0;  // the threads' CPU clocks: what a loaded machine does not inflate
   std::uint64_t blocked = 0;
   std::uint64_t disagreements = 0;  // segments answered otherwise than by visible() (the plain loops only)
   double rays_per_thread_second() const { return thread_seconds > 0 ? static_cast<double>(rays) / thread_seconds : 0.0; }
+  double rays_per_cpu_second() const { return thread_cpu_seconds > 0 ? static_cast<double>(rays) / thread_cpu_seconds : 0.0; }
 };
 
-// Runs trace(chunk segments, answers) over every chunk on the threads allowed; returns the seconds it reports.
+// Runs trace(first, count, segments) over every chunk on the threads allowed; sums the seconds it reports.
 template <class Trace>
-double over_chunks(const SegmentDrawer& drawer, std::size_t segments, bool coherent, Trace trace) {
-  tbb::combinable<double> seconds;
+TracedSeconds over_chunks(const SegmentDrawer& drawer, std::size_t segments, bool coherent, Trace trace) {
+  tbb::combinable<TracedSeconds> seconds;
   const std::size_t chunks = (segments + kChunk - 1) / kChunk;
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1), [&](const auto& range) {
     enable_flush_to_zero();
@@ -140,10 +142,12 @@ double over_chunks(const SegmentDrawer& drawer, std::size_t segments, bool coher
     for (std::size_t c = range.begin(); c != range.end(); ++c) {
       const std::size_t first = c * kChunk, count = std::min(kChunk, segments - first);
       drawer.draw(first, count, coherent, s);
-      seconds.local() += trace(first, count, s);
+      const TracedSeconds traced = trace(first, count, s);
+      seconds.local().wall += traced.wall;
+      seconds.local().cpu += traced.cpu;
     }
   });
-  return seconds.combine(std::plus<double>());
+  return seconds.combine([](TracedSeconds a, const TracedSeconds& b) { return TracedSeconds{a.wall + b.wall, a.cpu + b.cpu}; });
 }
 
 }  // namespace
@@ -185,7 +189,9 @@ int run_bench_rays(const BenchRaysOptions& o) {
 
   // visible() first: its answers are what the plain loops are held to.
   std::vector<char> reference(n);
-  over_chunks(drawer, n, coherent, [&](std::size_t first, std::size_t count, const Segments& s) {
+  // The oracle times itself on the steady clock, as in a bake; the CPU clock is read around each chunk.
+  const TracedSeconds visible_seconds = over_chunks(drawer, n, coherent, [&](std::size_t first, std::size_t count, const Segments& s) {
+    const double cpu_start = thread_cpu_seconds();
     bool answers[16];
     for (std::size_t k = 0; k < count; k += 16) {
       const int lanes = static_cast<int>(std::min<std::size_t>(16, count - k));
@@ -195,21 +201,22 @@ int run_bench_rays(const BenchRaysOptions& o) {
         oracle.visible(&s.from[k], &s.from_normal[k], &s.to[k], &s.to_normal[k], lanes, answers);
       std::copy(answers, answers + lanes, reference.begin() + static_cast<std::ptrdiff_t>(first + k));
     }
-    return 0.0;
+    return TracedSeconds{0, thread_cpu_seconds() - cpu_start};
   });
   const VisibilityWork work = oracle.work();
   PathResult visible{"visible"};
   visible.rays = work.rays;
   visible.thread_seconds = work.thread_seconds;
+  visible.thread_cpu_seconds = visible_seconds.cpu;
   visible.blocked = static_cast<std::uint64_t>(std::count(reference.begin(), reference.end(), 0));
 
   std::vector<PathResult> results{visible};
   for (const auto& [call, name] : {std::pair{OcclusionCall::packet16, "occluded16"}, std::pair{OcclusionCall::single, "occluded1"}}) {
     PathResult r{name};
     std::atomic<std::uint64_t> rays{0}, blocked{0}, disagreements{0};
-    r.thread_seconds = over_chunks(drawer, n, coherent, [&](std::size_t first, std::size_t count, const Segments& s) {
+    const TracedSeconds traced = over_chunks(drawer, n, coherent, [&](std::size_t first, std::size_t count, const Segments& s) {
       const std::unique_ptr<bool[]> answers(new bool[count]);
-      const double seconds = oracle.trace_plain(call, s.from.data(), s.from_normal.data(), s.to.data(),
+      const TracedSeconds seconds = oracle.trace_plain(call, s.from.data(), s.from_normal.data(), s.to.data(),
                                                 s.to_normal.data(), count, answers.get());
       std::uint64_t chunk_blocked = 0, chunk_disagreements = 0;
       for (std::size_t i = 0; i < count; ++i) {
@@ -221,6 +228,8 @@ int run_bench_rays(const BenchRaysOptions& o) {
       disagreements += chunk_disagreements;
       return seconds;
     });
+    r.thread_seconds = traced.wall;
+    r.thread_cpu_seconds = traced.cpu;
     r.rays = rays;
     r.blocked = blocked;
     r.disagreements = disagreements;
@@ -231,7 +240,11 @@ int run_bench_rays(const BenchRaysOptions& o) {
   if (o.json) {
     nlohmann::json paths = nlohmann::json::object();
     for (const PathResult& r : results) {
-      paths[r.name] = {{"rays", r.rays}, {"thread_seconds", r.thread_seconds}, {"rays_per_thread_second", r.rays_per_thread_second()},
+      paths[r.name] = {{"rays", r.rays},
+                       {"thread_seconds", r.thread_seconds},
+                       {"rays_per_thread_second", r.rays_per_thread_second()},
+                       {"thread_cpu_seconds", r.thread_cpu_seconds},
+                       {"rays_per_cpu_second", r.rays_per_cpu_second()},
                        {"blocked", r.blocked}};
       if (&r != &results.front()) paths[r.name]["disagreements"] = r.disagreements;
     }
@@ -244,9 +257,9 @@ int run_bench_rays(const BenchRaysOptions& o) {
                                        : std::string("random: a patch pair each");
   std::printf("%s: %zu triangles, %zu segments (%s), %zu threads\n", o.scene.c_str(), triangles, n, packets.c_str(),
               threads);
-  std::printf("%-12s %22s %14s %12s %14s\n", "path", "Mrays/s per thread", "thread s", "blocked", "disagreements");
+  std::printf("%-12s %18s %16s %12s %14s\n", "path", "Mrays/thread-s", "Mrays/CPU-s", "blocked", "disagreements");
   for (const PathResult& r : results)
-    std::printf("%-12s %22.2f %14.3f %12llu %14s\n", r.name, r.rays_per_thread_second() / 1e6, r.thread_seconds,
+    std::printf("%-12s %18.2f %16.2f %12llu %14s\n", r.name, r.rays_per_thread_second() / 1e6, r.rays_per_cpu_second() / 1e6,
                 static_cast<unsigned long long>(r.blocked),
                 &r == &results.front() ? "(reference)" : std::to_string(r.disagreements).c_str());
   return 0;

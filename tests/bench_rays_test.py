@@ -49,8 +49,9 @@ class BenchRays(unittest.TestCase):
                 self.assertEqual(set(paths), PATHS)
                 for name, path in paths.items():
                     self.assertEqual(path["rays"], rays, (mode, depth, name))
-                    self.assertGreater(path["thread_seconds"], 0, (mode, name))
-                    self.assertAlmostEqual(path["rays_per_thread_second"] * path["thread_seconds"], rays, delta=1e-6 * rays)
+                    for seconds, rate in (("thread_seconds", "rays_per_thread_second"), ("thread_cpu_seconds", "rays_per_cpu_second")):
+                        self.assertGreater(path[seconds], 0, (mode, name, seconds))
+                        self.assertAlmostEqual(path[rate] * path[seconds], rays, delta=1e-6 * rays)
                     blocked.add(path["blocked"])
                 for name in ("occluded16", "occluded1"):
                     self.assertEqual(paths[name]["disagreements"], 0, (mode, depth, name))
@@ -71,7 +72,7 @@ class BenchRays(unittest.TestCase):
         self.assertEqual(r.returncode, 0, r.stderr)
         for name in PATHS:
             self.assertIn(name, r.stdout)
-        self.assertIn("Mrays/s per thread", r.stdout)
+        self.assertIn("Mrays/thread-s", r.stdout)
 
     def test_bad_arguments_are_usage_errors(self):
         for bad in (["--rays", "0"], ["--rays", "many"], ["--coherent", "--random"], ["--threads", "-1"], ["--depth", "17"]):

@@ -3,6 +3,7 @@
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
 #include <tbb/cache_aligned_allocator.h>
+#include <time.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <xmmintrin.h>
 
@@ -104,6 +105,12 @@ void enable_flush_to_zero() {
   _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
 }
 
+double thread_cpu_seconds() {
+  timespec now{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+}
+
 VisibilityOracle::VisibilityOracle(const Scene& scene)
     : centre_(0.5 * (scene.bounds_min + scene.bounds_max)),
       size_(scene.size() > 0 ? scene.size() : 1.0),
@@ -181,7 +188,7 @@ VisibilityWork VisibilityOracle::work() const {
   return total;
 }
 
-double VisibilityOracle::trace_plain(OcclusionCall call, const Vec3* from, const Vec3* from_normals, const Vec3* to,
+TracedSeconds VisibilityOracle::trace_plain(OcclusionCall call, const Vec3* from, const Vec3* from_normals, const Vec3* to,
                                      const Vec3* to_normals, std::size_t count, bool* visible) const {
   std::vector<Packet> packets((count + 15) / 16);
   for (std::size_t p = 0; p < packets.size(); ++p) {
@@ -191,11 +198,12 @@ double VisibilityOracle::trace_plain(OcclusionCall call, const Vec3* from, const
   }
   RTCIntersectContext context = occlusion_context();
   if (call == OcclusionCall::packet16) {
+    const double cpu_start = thread_cpu_seconds();
     const Clock::time_point start = Clock::now();
     for (Packet& packet : packets) rtcOccluded16(packet.valid, scene_, &context, &packet.rays);
-    const Clock::duration traced = Clock::now() - start;
+    const TracedSeconds traced{std::chrono::duration<double>(Clock::now() - start).count(), thread_cpu_seconds() - cpu_start};
     for (std::size_t i = 0; i < count; ++i) visible[i] = packets[i / 16].rays.tfar[i % 16] >= 0;
-    return std::chrono::duration<double>(traced).count();
+    return traced;
   }
   std::vector<RTCRay> rays(count);
   for (std::size_t i = 0; i < count; ++i) {
@@ -204,11 +212,12 @@ double VisibilityOracle::trace_plain(OcclusionCall call, const Vec3* from, const
     rays[i] = {lanes.org_x[k], lanes.org_y[k], lanes.org_z[k], lanes.tnear[k], lanes.dir_x[k], lanes.dir_y[k],
                lanes.dir_z[k], lanes.time[k], lanes.tfar[k], lanes.mask[k], lanes.id[k], lanes.flags[k]};
   }
+  const double cpu_start = thread_cpu_seconds();
   const Clock::time_point start = Clock::now();
   for (RTCRay& ray : rays) rtcOccluded1(scene_, &context, &ray);
-  const Clock::duration traced = Clock::now() - start;
+  const TracedSeconds traced{std::chrono::duration<double>(Clock::now() - start).count(), thread_cpu_seconds() - cpu_start};
   for (std::size_t i = 0; i < count; ++i) visible[i] = rays[i].tfar >= 0;
-  return std::chrono::duration<double>(traced).count();
+  return traced;
 }
 
 }  // namespace penumbra

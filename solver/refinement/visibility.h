@@ -23,6 +23,12 @@ struct VisibilityWork {
 // The plain Embree calls that `penumbra bench-rays` times beside visible().
 enum class OcclusionCall { packet16, single };
 
+// Seconds spent in some calls: on the steady clock, and on the calling thread's CPU clock, which other
+// work sharing the machine does not inflate.
+struct TracedSeconds {
+  double wall = 0, cpu = 0;
+};
+
 class VisibilityOracle {
  public:
   explicit VisibilityOracle(const Scene& scene);
@@ -43,7 +49,7 @@ class VisibilityOracle {
   // bench-rays' plain Embree loop: the packets visible() builds for these segments, per-segment normals,
   // traced as they are by rtcOccluded16 or lane by lane by rtcOccluded1. Writes the answers as visible()
   // does and returns the seconds inside those Embree calls alone (not counted in work()).
-  double trace_plain(OcclusionCall call, const Vec3* from, const Vec3* from_normals, const Vec3* to,
+  TracedSeconds trace_plain(OcclusionCall call, const Vec3* from, const Vec3* from_normals, const Vec3* to,
                      const Vec3* to_normals, std::size_t count, bool* visible) const;
 
  private:
@@ -63,5 +69,8 @@ class VisibilityOracle {
 
 // Flush denormals to zero in the calling thread, as Embree recommends for tracing threads.
 void enable_flush_to_zero();
+
+// The calling thread's CPU time so far (CLOCK_THREAD_CPUTIME_ID; a system call: time batches, not packets).
+double thread_cpu_seconds();
 
 }  // namespace penumbra
