@@ -46,6 +46,7 @@ struct Refined {
   std::size_t cluster_links = 0;
   SolveResult solve;
   std::uint64_t rays = 0;
+  std::size_t elements = 0;
 };
 
 Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, const EffectPlan& plan,
@@ -81,6 +82,7 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
     stats.seconds.solve += seconds_since(start);
   }
   out.rays = refiner.rays();
+  out.elements = refiner.elements();
   return out;
 }
 
@@ -97,6 +99,9 @@ void validate_settings(const SolverSettings& s) {
   if (s.max_iterations < 1) throw OptionError(fmt::format("--max-iterations {} must be positive", s.max_iterations));
   if (!(s.gather_eps > 0) || !std::isfinite(s.gather_eps)) throw OptionError(fmt::format("--gather-eps {} must be a positive number", s.gather_eps));
   if (s.gather_rays < 1 || s.gather_rays > 4096) throw OptionError(fmt::format("--gather-rays {} must be in 1..4096", s.gather_rays));
+  if (s.memory_budget_mb != 0 && s.memory_budget_mb <= kFixedBakeMib)
+    throw OptionError(fmt::format("--memory-budget {} must be 0 (automatic) or at least {} MiB: the process itself takes {} MiB before any scene",
+                                  s.memory_budget_mb, kFixedBakeMib + 1, kFixedBakeMib));
 }
 
 void resolve_memory_budget(SolverSettings& settings) {
@@ -167,6 +172,8 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   stats.links = refined.links.size();
   stats.cluster_links = refined.cluster_links;
   stats.rays = refined.rays;
+  stats.elements = refined.elements;
+  if (visibility) stats.refine_visibility = visibility->work();
   stats.iterations = refined.solve.iterations;
   stats.residual = refined.solve.residual;
 
@@ -174,7 +181,6 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
     solution.patch_leaf_begin.push_back(solution.leaves.size());
     for_each_element(hierarchy.root(p), [&](const Element& e) {
-      ++stats.elements;
       if (!e.is_leaf()) return;
       const Rgb& b = refined.solve.radiosity[e.index];
       if (!std::isfinite(b.r) || !std::isfinite(b.g) || !std::isfinite(b.b) || b.r < 0 || b.g < 0 || b.b < 0)

@@ -25,7 +25,7 @@ constexpr std::uint64_t kIndependentStream = 0x1DE9E;  // seeds the second draw 
 constexpr int kParallelDepth = 6;       // element pairs above this summed depth split into parallel tasks
 // The whole bake's bytes per patch, pair, element, link: 1.2-2.3x ru_maxrss on room938 and halls (docs/results.md, "Scale").
 constexpr std::size_t kBytesPerPatch = 4096, kBytesPerPair = 64, kBytesPerElement = 512, kBytesPerLink = 160;
-constexpr std::size_t kBytesFixed = 32 << 20;  // the process before any scene: libraries, Embree, TBB
+constexpr std::size_t kBytesFixed = kFixedBakeMib << 20;
 
 bool in_front(const Patch& p, const Patch& of, double tolerance) {
   for (int i = 0; i < p.corner_count; ++i)
@@ -516,8 +516,8 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   else if (r_cut || s_cut)
     split = r_cut && (!s_cut || !clearly_smaller(r, s)) ? &r : &s;
   if (split) {
-    if (split->is_leaf()) count_split();
-    split->split();
+    // Two tasks may split the same element at once: only the one whose call created the children counts them.
+    if (split->split()) count_split();
     const auto refine_child = [&](int c, std::vector<Link>& links) {
       if (split == &r)
         refine(*split->children[c], s, links, touching);
@@ -572,10 +572,13 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
   // blocked: a scene whose pairs and their links exceed the budget stops here, before they are all listed.
   const std::size_t patches = scene_.patches.size();
   const std::size_t without_pairs = estimated_bake_bytes(patches, 0, element_count_.load(), 0);
-  const std::size_t max_pairs = !budget_.max_bytes ? SIZE_MAX
-                                : budget_.max_bytes > without_pairs
-                                    ? (budget_.max_bytes - without_pairs) / (kBytesPerPair + kBytesPerLink)
-                                    : 0;
+  if (budget_.max_bytes && budget_.max_bytes <= without_pairs)
+    throw MemoryBudgetError(fmt::format(
+        "the scene's {} patches alone need {} MiB with the process's own {} MiB, more than the memory budget of {} MiB "
+        "(--memory-budget)",
+        patches, (without_pairs + (1 << 20) - 1) >> 20, kFixedBakeMib, budget_.max_bytes >> 20));
+  const std::size_t max_pairs =
+      budget_.max_bytes ? (budget_.max_bytes - without_pairs) / (kBytesPerPair + kBytesPerLink) : SIZE_MAX;
   cluster_links_.clear();
   std::vector<std::pair<Element*, Element*>> pairs;
   if (clusters_ && clusters_->nodes().size() > 1) {
@@ -732,8 +735,7 @@ void Refiner::descend(const LinkEnd& x, const LinkEnd& y, std::vector<std::pair<
     return;
   }
   Element& e = *opened.element;
-  if (e.is_leaf()) count_split();
-  e.split();
+  if (e.split()) count_split();
   for (auto& child : e.children) descend({-1, child.get()}, other, pairs, max_pairs);
 }
 

@@ -54,6 +54,10 @@ struct RefinementBudget {
   std::size_t max_bytes = 0;     // 0 = unlimited
 };
 
+// The process before any scene (libraries, Embree, TBB), as the memory estimate counts it: a
+// --memory-budget must be more than this to hold any scene at all.
+constexpr std::size_t kFixedBakeMib = 32;
+
 // The whole bake's memory (hierarchy, links, solve, gather, meshes), estimated from what it holds.
 std::size_t estimated_bake_bytes(std::size_t patches, std::size_t pairs, std::size_t elements, std::size_t links);
 
@@ -74,6 +78,8 @@ class Refiner {
   bool refine_again(std::vector<Link>& links, const std::vector<double>& element_brightness);
 
   std::uint64_t rays() const { return rays_.load(); }
+  // Elements of the hierarchy so far (the roots and every child split off), as the memory estimate counts them.
+  std::size_t elements() const { return element_count_.load(); }
   double min_area() const { return min_area_; }
 
   // Kernel k(x,y) = cos(theta_x) cos(theta_y) / (pi r^2), without visibility; 0 behind either surface.
