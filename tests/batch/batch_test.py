@@ -54,9 +54,10 @@ def statuses(output):
 
 
 def tree(folder):
-    """Relative path: bytes of every file; of stats.json, all but the timings, the thread count, the peak
-    memory and the automatic memory budget (results are the same bits for any count, which this compares
-    too; the budget follows the memory free when each bake starts)."""
+    """Relative path: bytes of every file; of stats.json, all but the timings (the visibility oracle's
+    too, not its rays), the thread count, the peak memory and the automatic memory budget (results are the
+    same bits for any count, which this compares too; the budget follows the memory free when each bake
+    starts)."""
     files = {}
     for directory, _, names in os.walk(folder):
         for name in names:
@@ -66,6 +67,8 @@ def tree(folder):
             if name == "stats.json":
                 stats = json.loads(content)
                 del stats["seconds"], stats["settings"]["threads"], stats["peak_memory_mib"], stats["settings"]["memory-budget"]
+                for work in (stats["visibility"], stats["visibility"]["refine"]):
+                    del work["thread_seconds"], work["rays_per_thread_second"]
                 content = json.dumps(stats, sort_keys=True).encode()
             files[os.path.relpath(path, folder)] = content
     return files
