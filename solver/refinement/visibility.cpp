@@ -3,8 +3,8 @@
 #include <embree3/rtcore.h>
 #include <pmmintrin.h>
 #include <tbb/cache_aligned_allocator.h>
-#include <time.h>
 #include <tbb/enumerable_thread_specific.h>
+#include <time.h>
 #include <xmmintrin.h>
 
 #include <algorithm>
