@@ -346,10 +346,16 @@ TEST(Budgets, MemoryBudgetCoarsensWithAWarning) {
 TEST(Budgets, MemoryBudgetBelowTheUnsubdividedSceneStopsWithExitCode7) {
   const TempDir dir;
   const fs::path out = dir.path() / "out";
-  for (const auto& [budget, what] : {std::pair{"34", "the scene's 938 patches alone need 37 MiB"},
-                                      std::pair{"40", "938 patches make more than "}}) {
+  // Without clusters every facing pair is listed: 40 MiB cannot hold room938's (with clusters it bakes).
+  struct Case {
+    const char* budget;
+    const char* what;
+    const char* options;
+  };
+  for (const auto& [budget, what, options] : {Case{"34", "the scene's 938 patches alone need 37 MiB", ""},
+                                               Case{"40", "938 patches make more than ", " --clusters off"}}) {
     const CommandResult r = run_cli("bake " + quoted(example("room938")) + " -o " + quoted(out) + " --memory-budget " +
-                                        budget + " --progress plain",
+                                        budget + options + " --progress plain",
                                     dir.path(), 60);
     EXPECT_EQ(r.exit_code, 7) << r.err;
     EXPECT_TRUE(contains(r.err, what)) << r.err;
