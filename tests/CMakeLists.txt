@@ -25,10 +25,15 @@ foreach(test_script ${PENUMBRA_PY_TESTS})
     "PENUMBRA_CLI=$<TARGET_FILE:penumbra>;PENUMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endforeach()
 
+# Tests whose subject is another program (Blender, POV-Ray) or the accuracy of the numbers run their bakes
+# through code the rest of the suite runs too: scripts/sanitize.sh leaves them out (ctest -LE
+# unsanitized) and sanitizes one bake with every output instead.
+set_tests_properties(outputs_integration_test pov_precision_test cornell_faces_test PROPERTIES LABELS unsanitized)
+
 # --- Reference path tracer (tests/reference/) -----------------------------------------------------
 # Its tests, path_tracer_test and cornell_reference_test, are registered by the *_test.py glob above;
 # the label runs them alone: ctest -L reference.
-set_tests_properties(path_tracer_test cornell_reference_test PROPERTIES LABELS reference)
+set_tests_properties(path_tracer_test cornell_reference_test PROPERTIES LABELS "reference;unsanitized")
 # --- end of the reference path tracer ------------------------------------------------------------
 
 # --- Installation (tests/install/) ---------------------------------------------------------------
@@ -53,14 +58,14 @@ if(NOT PENUMBRA_POVRAY)
 endif()
 set(PENUMBRA_ADDON_ZIP ${PROJECT_BINARY_DIR}/blender/penumbra-blender-addon.zip)
 add_test(NAME blender_addon_zip COMMAND sh ${PROJECT_SOURCE_DIR}/scripts/build_addon.sh ${PENUMBRA_ADDON_ZIP})
-set_tests_properties(blender_addon_zip PROPERTIES FIXTURES_SETUP blender_addon LABELS blender)
+set_tests_properties(blender_addon_zip PROPERTIES FIXTURES_SETUP blender_addon LABELS "blender;unsanitized")
 file(GLOB PENUMBRA_BLENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/blender/*_blender.py)
 foreach(test_script ${PENUMBRA_BLENDER_TESTS})
   get_filename_component(test_name ${test_script} NAME_WE)
   set(user_folder ${PROJECT_BINARY_DIR}/blender/${test_name})
   add_test(NAME ${test_name} COMMAND ${PENUMBRA_BLENDER} -b --factory-startup -noaudio --python ${test_script}
            -- --addon ${PENUMBRA_ADDON_ZIP} --penumbra $<TARGET_FILE:penumbra> --povray ${PENUMBRA_POVRAY})
-  set_tests_properties(${test_name} PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED blender_addon LABELS blender
+  set_tests_properties(${test_name} PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED blender_addon LABELS "blender;unsanitized"
     ENVIRONMENT "BLENDER_USER_SCRIPTS=${user_folder}/scripts;BLENDER_USER_CONFIG=${user_folder}/config")
 endforeach()
 # The modal bake needs a window: Blender runs on a virtual display (Debian's xvfb).
@@ -71,7 +76,7 @@ endif()
 add_test(NAME modal_bake_window COMMAND ${PENUMBRA_XVFB_RUN} -a ${PENUMBRA_BLENDER} --factory-startup -noaudio
          --enable-event-simulate --python ${CMAKE_CURRENT_SOURCE_DIR}/blender/modal_bake_window.py
          -- --addon ${PENUMBRA_ADDON_ZIP} --penumbra $<TARGET_FILE:penumbra>)
-set_tests_properties(modal_bake_window PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED blender_addon LABELS blender
+set_tests_properties(modal_bake_window PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED blender_addon LABELS "blender;unsanitized"
   ENVIRONMENT "BLENDER_USER_SCRIPTS=${PROJECT_BINARY_DIR}/blender/modal_bake_window/scripts;BLENDER_USER_CONFIG=${PROJECT_BINARY_DIR}/blender/modal_bake_window/config")
-set_tests_properties(addon_core_test PROPERTIES LABELS blender)
+set_tests_properties(addon_core_test PROPERTIES LABELS "blender;unsanitized")
 # --- end of the Blender add-on -------------------------------------------------------------------
