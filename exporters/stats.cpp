@@ -6,6 +6,13 @@
 #include "solver/errors.h"
 
 namespace penumbra {
+namespace {
+
+nlohmann::json work_json(const VisibilityWork& work) {
+  return {{"rays", work.rays}, {"thread_seconds", work.thread_seconds}, {"rays_per_thread_second", work.rays_per_thread_second()}};
+}
+
+}  // namespace
 
 nlohmann::json settings_json(const SolverSettings& settings) {
   nlohmann::json document = nlohmann::json::object();
@@ -41,6 +48,7 @@ nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan, cons
       {"elements", s.elements},
       {"leaves", s.leaves},
       {"links", s.links},
+      {"cluster_links", s.cluster_links},
       {"rays", s.rays},
       {"iterations", s.iterations},
       {"residual", s.residual},
@@ -50,6 +58,13 @@ nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan, cons
       // The final gather's work: link directions it evaluates per point, and the shadow rays of every
       // output read so far (vertices at solve time, then probes and texels).
       {"gather", {{"links", s.gathered_links}, {"rays", solution.gather_rays()}}},
+      // Time inside the visibility oracle summed over threads, for rays per second of the visibility work
+      // beside `penumbra bench-rays`: the whole bake's so far, and refinement's alone.
+      {"visibility", [&] {
+         nlohmann::json visibility = work_json(solution.visibility_work());
+         visibility["refine"] = work_json(s.refine_visibility);
+         return visibility;
+       }()},
       {"peak_memory_mib", s.peak_memory_mib},
       // The plan's decisions, then counted per link: links whose rays decide their visibility and links seen
       // whole without rays; elements that cast the penumbra weight's rays, the emitters they cast them

@@ -43,8 +43,10 @@ std::vector<double> relative_brightness(const std::vector<Rgb>& radiosity, doubl
 struct Refined {
   std::unique_ptr<Hierarchy> hierarchy;
   std::vector<Link> links;
+  std::size_t cluster_links = 0;
   SolveResult solve;
   std::uint64_t rays = 0;
+  std::size_t elements = 0;
   std::size_t weight_elements_traced = 0, weight_emitters_traced = 0, weight_occluders = 0;
 };
 
@@ -61,14 +63,14 @@ std::string grouped(std::size_t n) {
 std::string counted(std::size_t n, const char* noun) { return fmt::format("{} {}{}", grouped(n), noun, n == 1 ? "" : "s"); }
 
 Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, const EffectPlan& plan,
-                         const RefinementOracle& oracle, const VisibilityOracle* visibility,
+                         const RefinementOracle& oracle, const VisibilityOracle* visibility, const ClusterTree* clusters,
                          ProgressObserver* progress, SolveStats& stats) {
   Refined out;
   out.hierarchy = std::make_unique<Hierarchy>(scene);
   // A budget beyond what bytes can count is no budget.
   const std::size_t budget_bytes = settings.memory_budget_mb > (SIZE_MAX >> 20) ? 0 : settings.memory_budget_mb << 20;
   RefinementBudget budget{settings.max_links, budget_bytes};
-  Refiner refiner(*out.hierarchy, plan, oracle, settings, visibility, progress, budget);
+  Refiner refiner(*out.hierarchy, plan, oracle, settings, visibility, progress, budget, clusters);
   double brightest = 0;
   std::vector<double> patch_brightness;
   for (const Patch& p : scene.patches) brightest = std::max(brightest, max_channel(scene.material_of(p).emission));
@@ -78,7 +80,9 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
   out.links = refiner.refine_all(patch_brightness);
   stats.seconds.refine += seconds_since(start);
   start = Clock::now();
-  out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress);
+  const ClusterLinks cluster_links{clusters, &refiner.cluster_links()};
+  out.cluster_links = refiner.cluster_links().size();
+  out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress, cluster_links);
   stats.seconds.solve += seconds_since(start);
   // Brightness-driven refinement (BF) repeats once the sources' radiosity is known.
   for (int round = 0; oracle.brightness_driven() && round < 3; ++round) {
@@ -87,10 +91,11 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
     stats.seconds.refine += seconds_since(start);
     if (!split) break;
     start = Clock::now();
-    out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress);
+    out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress, cluster_links);
     stats.seconds.solve += seconds_since(start);
   }
   out.rays = refiner.rays();
+  out.elements = refiner.elements();
   out.weight_elements_traced = refiner.weight_elements_traced();
   out.weight_emitters_traced = refiner.weight_emitters_traced();
   out.weight_occluders = refiner.weight_occluders();
@@ -110,13 +115,23 @@ void validate_settings(const SolverSettings& s) {
   if (s.max_iterations < 1) throw OptionError(fmt::format("--max-iterations {} must be positive", s.max_iterations));
   if (!(s.gather_eps > 0) || !std::isfinite(s.gather_eps)) throw OptionError(fmt::format("--gather-eps {} must be a positive number", s.gather_eps));
   if (s.gather_rays < 1 || s.gather_rays > 4096) throw OptionError(fmt::format("--gather-rays {} must be in 1..4096", s.gather_rays));
+  if (s.memory_budget_mb != 0 && s.memory_budget_mb <= kFixedBakeMib)
+    throw OptionError(fmt::format("--memory-budget {} must be 0 (automatic) or at least {} MiB: the process itself takes {} MiB before any scene",
+                                  s.memory_budget_mb, kFixedBakeMib + 1, kFixedBakeMib));
 }
 
 std::string effects_per_link_note(const SolveStats& stats, const EffectPlan& plan, const SolverSettings& settings) {
-  if (!plan.trace_visibility) return fmt::format("visibility: none of {} needs rays (nothing can occlude)", counted(stats.links, "link"));
+  // Cluster links are not culled: where visibility is traced, each casts its rays.
+  const std::string cluster_links =
+      stats.cluster_links == 0 ? ""
+      : plan.trace_visibility  ? fmt::format(", and all {}", counted(stats.cluster_links, "cluster link"))
+                               : fmt::format(", nor any of {}", counted(stats.cluster_links, "cluster link"));
+  if (!plan.trace_visibility)
+    return fmt::format("visibility: none of {} needs rays (nothing can occlude){}", counted(stats.links, "link"), cluster_links);
   std::string note = settings.shaft_culling == ShaftCulling::on
                          ? fmt::format("visibility: {} of {} need rays (the rest have empty shafts)", grouped(stats.links_traced), counted(stats.links, "link"))
                          : fmt::format("visibility: all {} need rays (--shaft-culling off)", counted(stats.links, "link"));
+  note += cluster_links;
   if (!plan.weight_penumbrae) return note;
   note += fmt::format("; weighting: {}", counted(stats.weight_emitters_traced, "emitter"));
   if (settings.shaft_culling == ShaftCulling::on) note += fmt::format(", {}", counted(stats.weight_occluders, "occluder"));
@@ -153,6 +168,8 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   if (plan_out) *plan_out = plan;
   std::unique_ptr<VisibilityOracle> visibility;
   if (plan.trace_visibility) visibility = std::make_unique<VisibilityOracle>(scene);
+  std::unique_ptr<ClusterTree> clusters;
+  if (settings.clusters == Clustering::on) clusters = std::make_unique<ClusterTree>(scene);
   stats.seconds.plan = seconds_since(start);
 
   // Over budget, refine again coarser: twice the Feps and four times the minimum area (touching
@@ -164,7 +181,7 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   Refined refined;
   for (;;) {
     try {
-      refined = refine_and_solve(scene, attempt, plan, *oracle, visibility.get(), progress, stats);
+      refined = refine_and_solve(scene, attempt, plan, *oracle, visibility.get(), clusters.get(), progress, stats);
       break;
     } catch (const BudgetExceeded& exceeded) {
       if (attempt.min_area > largest_patch && exceeded.memory)
@@ -188,7 +205,10 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   stats.eps = attempt.eps;
   stats.links = refined.links.size();
   for (const Link& l : refined.links) ++(l.unoccluded ? stats.links_unoccluded : stats.links_traced);
+  stats.cluster_links = refined.cluster_links;
   stats.rays = refined.rays;
+  stats.elements = refined.elements;
+  if (visibility) stats.refine_visibility = visibility->work();
   stats.weight_elements_traced = refined.weight_elements_traced;
   stats.weight_emitters_traced = refined.weight_emitters_traced;
   stats.weight_occluders = refined.weight_occluders;
@@ -199,7 +219,6 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
     solution.patch_leaf_begin.push_back(solution.leaves.size());
     for_each_element(hierarchy.root(p), [&](const Element& e) {
-      ++stats.elements;
       if (!e.is_leaf()) return;
       const Rgb& b = refined.solve.radiosity[e.index];
       if (!std::isfinite(b.r) || !std::isfinite(b.g) || !std::isfinite(b.b) || b.r < 0 || b.g < 0 || b.b < 0)
@@ -213,7 +232,8 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   if (settings.reconstruction == Reconstruction::gather) {
     const auto gather_start = Clock::now();
     SolvedHierarchy solved{std::move(refined.hierarchy), std::move(refined.links), std::move(refined.solve.radiosity),
-                           std::move(refined.solve.leaf_scale), std::move(visibility)};
+                           std::move(refined.solve.leaf_scale), std::move(refined.solve.cluster_irradiance),
+                           std::move(visibility)};
     solution.gather = std::make_shared<const FinalGather>(scene, std::move(solved), settings);
     stats.gathered_links = solution.gather->gathered_links();
     // Vertex colours are gathered too, so that every output shows the same values; at the position

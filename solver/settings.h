@@ -21,6 +21,7 @@ namespace penumbra {
 enum class Transport { independent, mean, midpoint };
 enum class Reconstruction { gather, smooth };
 enum class LowerBound { sampled, zero };
+enum class Clustering { on, off };
 enum class ShaftCulling { on, off };
 
 struct SolverSettings {
@@ -39,6 +40,7 @@ struct SolverSettings {
   Reconstruction reconstruction = Reconstruction::gather;
   double gather_eps = 0.002;
   int gather_rays = 32;
+  Clustering clusters = Clustering::on;
   ShaftCulling shaft_culling = ShaftCulling::on;
 };
 
@@ -56,6 +58,10 @@ inline const std::vector<ChoiceName<Transport>>& choice_names(Transport) {
   static const std::vector<ChoiceName<Transport>> names{{Transport::independent, "independent"}, {Transport::mean, "mean"}, {Transport::midpoint, "midpoint"}};
   return names;
 }
+inline const std::vector<ChoiceName<Clustering>>& choice_names(Clustering) {
+  static const std::vector<ChoiceName<Clustering>> names{{Clustering::on, "on"}, {Clustering::off, "off"}};
+  return names;
+}
 inline const std::vector<ChoiceName<ShaftCulling>>& choice_names(ShaftCulling) {
   static const std::vector<ChoiceName<ShaftCulling>> names{{ShaftCulling::on, "on"}, {ShaftCulling::off, "off"}};
   return names;
@@ -67,7 +73,8 @@ inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstructio
 
 using SettingMember = std::variant<std::string SolverSettings::*, double SolverSettings::*, int SolverSettings::*,
                                    std::size_t SolverSettings::*, LowerBound SolverSettings::*, Transport SolverSettings::*,
-                                   Reconstruction SolverSettings::*, ShaftCulling SolverSettings::*>;
+                                   Reconstruction SolverSettings::*, Clustering SolverSettings::*,
+                                   ShaftCulling SolverSettings::*>;
 
 struct SolverSettingRow {
   const char* name;      // the option is --name; stats.json's "settings" key is name
@@ -102,9 +109,10 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "minimum area), with a warning, down to unsubdivided patches"},
       {"memory-budget", &S::memory_budget_mb,
        "budget of the bake's estimated memory in MiB; 0 = automatic: 75% of the memory available when the bake "
-       "starts (MemAvailable, within a container's limit), written to stats.json as the MiB it came to. When reached, "
-       "the same as for --max-links; when even unsubdivided patches exceed it, the bake stops with exit code 7. A "
-       "value above the machine's memory lifts it (and risks the kernel's OOM killer)"},
+       "starts (MemAvailable, within a container's limit), written to stats.json as the MiB it came to; "
+       "otherwise at least 33 (the process itself takes 32 MiB before any scene). When reached, the same as for "
+       "--max-links; when even unsubdivided patches exceed it, the bake stops with exit code 7. A value above the "
+       "machine's memory lifts it (and risks the kernel's OOM killer)"},
       {"transport", &S::transport,
        "form factor a link carries: independent = the mean over a second, fresh draw of sample pairs and rays "
        "(Lambert's point-to-polygon form factor where elements touch), free of the low bias of the samples that "
@@ -120,11 +128,15 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
       {"gather-rays", &S::gather_rays,
        "shadow rays from each point toward each emitter, and toward each source patch of a gathered link its samples "
        "saw partly blocked; where they disagree, four times as many"},
+      {"clusters", &S::clusters,
+       "on: refinement starts from a hierarchy of clusters over the patches, and groups of surfaces far enough apart "
+       "that no point of one can see more than Feps of the other's area (A/(π d²)) exchange light through one cluster "
+       "link instead of a link per pair of patches; off: every facing pair of patches is refined (n² pairs)"},
       {"shaft-culling", &S::shaft_culling,
        "on: a link, or an element's penumbra weight toward an emitter, whose shaft (the hull of the two pieces of "
        "surface) is found to hold no patch sees its source whole and casts no rays (Haines & Wallace 1994; each search "
        "has a budget, and pairs that cannot split are searched only under a pair that did); off: rays for every one, "
-       "the brute force that tests compare against"},
+       "the brute force that tests compare against. Cluster links (--clusters) are not culled: each traces its --samples rays"},
   };
   return table;
 }

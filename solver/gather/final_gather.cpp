@@ -80,6 +80,8 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
       gathered_[fill[l.source->index]++] = {l.receiver, l.visible_fraction, is_emitter(*l.receiver), l.unoccluded};
   }
 
+  // Cluster links join far surfaces, whose light is smooth: it belongs to the remainder.
+  for (std::size_t e = 0; e < solved_.cluster_irradiance.size(); ++e) remainder[e] += solved_.cluster_irradiance[e];
   // The remainder pushed down to the leaves, scaled and reflected as the solve does, reconstructed smoothly.
   std::vector<Leaf> leaves;
   std::vector<std::size_t> patch_leaf_begin;

@@ -29,6 +29,7 @@ struct SolvedHierarchy {
   std::vector<Link> links;
   std::vector<Rgb> radiosity;        // per Element::index
   std::vector<double> leaf_scale;    // per Element::index (leaves only)
+  std::vector<Rgb> cluster_irradiance;  // per Element::index: what its cluster links bring (empty: none)
   std::unique_ptr<VisibilityOracle> visibility;  // null where the plan traces no rays
 };
 
@@ -41,6 +42,8 @@ class FinalGather {
 
   std::uint64_t rays() const { return rays_.load(std::memory_order_relaxed); }
   std::size_t gathered_links() const { return gathered_link_count_; }
+  // Everything the visibility oracle has traced: refinement's rays and the gather's so far.
+  VisibilityWork visibility_work() const { return solved_.visibility ? solved_.visibility->work() : VisibilityWork{}; }
 
  private:
   struct GatheredSource {

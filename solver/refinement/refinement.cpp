@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <tuple>
 
 #include <fmt/format.h>
 #include <tbb/parallel_for.h>
@@ -24,7 +25,7 @@ constexpr std::uint64_t kIndependentStream = 0x1DE9E;  // seeds the second draw 
 constexpr int kParallelDepth = 6;       // element pairs above this summed depth split into parallel tasks
 // The whole bake's bytes per patch, pair, element, link: 1.2-2.3x ru_maxrss on room938 and halls (docs/results.md, "Scale").
 constexpr std::size_t kBytesPerPatch = 4096, kBytesPerPair = 64, kBytesPerElement = 512, kBytesPerLink = 160;
-constexpr std::size_t kBytesFixed = 32 << 20;  // the process before any scene: libraries, Embree, TBB
+constexpr std::size_t kBytesFixed = kFixedBakeMib << 20;
 
 bool in_front(const Patch& p, const Patch& of, double tolerance) {
   for (int i = 0; i < p.corner_count; ++i)
@@ -103,6 +104,25 @@ double effective_min_area(const Scene& scene, const SolverSettings& settings) {
   return 1e-5 * total_area;
 }
 
+namespace {
+
+// Patches p and q face each other and light can pass between them.
+bool facing_pair(const Scene& scene, int p, int q, double tolerance) {
+  if (!EffectPlan::light_passes_on(scene, p, q) && !EffectPlan::light_passes_on(scene, q, p)) return false;
+  return in_front(scene.patches[q], scene.patches[p], tolerance) && in_front(scene.patches[p], scene.patches[q], tolerance);
+}
+
+// Every corner of the box lies on or behind the patch's plane: the patch neither sees nor lights what is inside.
+bool box_behind(const Box& box, const Patch& patch, double tolerance) {
+  for (int corner = 0; corner < 8; ++corner) {
+    const Vec3 c((corner & 1) ? box.hi.x : box.lo.x, (corner & 2) ? box.hi.y : box.lo.y, (corner & 4) ? box.hi.z : box.lo.z);
+    if (glm::dot(c - patch.corners[0], patch.normal) > tolerance) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 std::vector<std::pair<int, int>> initial_pairs(const Scene& scene, std::size_t max_pairs) {
   const double tolerance = 1e-9 * scene.size();
   std::vector<std::pair<int, int>> pairs;
@@ -110,10 +130,7 @@ std::vector<std::pair<int, int>> initial_pairs(const Scene& scene, std::size_t m
   for (int p = 0; p < n; ++p)
     for (int q = p + 1; q < n; ++q) {
       if (pairs.size() > max_pairs) return pairs;
-      if (!EffectPlan::light_passes_on(scene, p, q) && !EffectPlan::light_passes_on(scene, q, p)) continue;
-      if (in_front(scene.patches[q], scene.patches[p], tolerance) &&
-          in_front(scene.patches[p], scene.patches[q], tolerance))
-        pairs.emplace_back(p, q);
+      if (facing_pair(scene, p, q, tolerance)) pairs.emplace_back(p, q);
     }
   return pairs;
 }
@@ -132,7 +149,7 @@ struct Refiner::Verdicts {
 
 Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementOracle& oracle,
                  const SolverSettings& settings, const VisibilityOracle* visibility,
-                 ProgressObserver* progress, RefinementBudget budget)
+                 ProgressObserver* progress, RefinementBudget budget, const ClusterTree* clusters)
     : hierarchy_(hierarchy),
       scene_(hierarchy.scene()),
       plan_(plan),
@@ -141,12 +158,14 @@ Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementO
       visibility_(visibility),
       progress_(progress),
       budget_(budget),
-      culls_shafts_(visibility && settings.shaft_culling == ShaftCulling::on) {
+      culls_shafts_(visibility && settings.shaft_culling == ShaftCulling::on),
+      clusters_(clusters) {
   min_area_ = effective_min_area(scene_, settings);
   touch_tolerance_ = 1e-7 * scene_.size();
   // Corners that touch agree to rounding; rays resolve no finer than single precision, ~1e-7 of the scene.
   shaft_tolerance_ = 1e-9 * scene_.size();
-  if (culls_shafts_) clusters_ = std::make_unique<ClusterTree>(scene_);
+  if (culls_shafts_ && !clusters_) own_shaft_index_ = std::make_unique<ClusterTree>(scene_);
+  if (culls_shafts_) shaft_index_ = clusters_ ? clusters_ : own_shaft_index_.get();
   weight_emitter_traced_.assign(scene_.patches.size(), 0);
   weight_occluder_.assign(scene_.patches.size(), 0);
   // Crossing matters only for what rays can see; without visibility no receiver is ever cut.
@@ -233,7 +252,7 @@ ShaftSearch Refiner::search_shaft_between(const Element& a, const Element& b, co
   if (within && within->empty()) return {};
   const Shaft shaft(a.corners, a.corner_count, scene_.patches[a.patch].normal, b.corners, b.corner_count,
                     scene_.patches[b.patch].normal, visibility_->lift(), shaft_tolerance_);
-  return search_shaft(shaft, *clusters_, scene_, within);
+  return search_shaft(shaft, *shaft_index_, scene_, within);
 }
 
 // Whether the emitter's shaft to e holds no patch, so that its weight rays would all arrive; the patch
@@ -261,9 +280,16 @@ double Refiner::weight_bound(Element& e) {
     const auto points = stratified_unit_square(kWeightPoints, rng);
     double bound = 1;
     bool traced = false;
+    const Vec3 centre = centroid(e);
+    const double radius = bounding_radius(e, centre);
     for (int emitter : emitters_) {
       if (emitter == e.patch) continue;
+      // An emitter of which no point of e sees more than Feps casts no penumbra worth refining for
+      // (it would be a cluster link); without this every element would trace rays to every lamp of a hall.
       const Patch& light = scene_.patches[emitter];
+      const Vec3 light_centre = light.centroid();
+      const double gap = glm::length(light_centre - centre) - radius - penumbra::bounding_radius(light.corners, light.corner_count, light_centre);
+      if (gap > 0 && light.area / (M_PI * gap * gap) <= settings_.eps) continue;
       bool below_half = false, above_half = false;
       int whole = -1;  // whether the emitter's shaft to e is empty, found at the first point it can light
       for (const auto& [u, v] : points) {
@@ -540,8 +566,8 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   else if (r_cut || s_cut)
     split = r_cut && (!s_cut || !clearly_smaller(r, s)) ? &r : &s;
   if (split) {
-    if (split->is_leaf()) count_split();
-    split->split();
+    // Two tasks may split the same element at once: only the one whose call created the children counts them.
+    if (split->split()) count_split();
     const auto refine_child = [&](int c, std::vector<Link>& links) {
       const std::vector<int>* child_within = culls_shafts_ ? &shaft_nodes : nullptr;
       if (split == &r)
@@ -597,24 +623,62 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
   // blocked: a scene whose pairs and their links exceed the budget stops here, before they are all listed.
   const std::size_t patches = scene_.patches.size();
   const std::size_t without_pairs = estimated_bake_bytes(patches, 0, element_count_.load(), 0);
-  const std::size_t max_pairs = !budget_.max_bytes ? SIZE_MAX
-                                : budget_.max_bytes > without_pairs
-                                    ? (budget_.max_bytes - without_pairs) / (kBytesPerPair + kBytesPerLink)
-                                    : 0;
-  const auto pairs = initial_pairs(scene_, max_pairs);
-  if (pairs.size() > max_pairs)
+  if (budget_.max_bytes && budget_.max_bytes <= without_pairs)
     throw MemoryBudgetError(fmt::format(
-        "{} patches make more than {} facing pairs: with a link each, they need more than the memory budget of {} MiB "
+        "the scene's {} patches alone need {} MiB with the process's own {} MiB, more than the memory budget of {} MiB "
+        "(--memory-budget)",
+        patches, (without_pairs + (1 << 20) - 1) >> 20, kFixedBakeMib, budget_.max_bytes >> 20));
+  const std::size_t max_pairs =
+      budget_.max_bytes ? (budget_.max_bytes - without_pairs) / (kBytesPerPair + kBytesPerLink) : SIZE_MAX;
+  cluster_links_.clear();
+  std::vector<std::pair<Element*, Element*>> pairs;
+  if (clusters_ && clusters_->nodes().size() > 1) {
+    const std::vector<ClusterNode>& nodes = clusters_->nodes();
+    node_emits_.assign(nodes.size(), 0);
+    node_crossed_.assign(nodes.size(), 0);
+    for (std::size_t n = nodes.size(); n-- > 0;) {
+      if (nodes[n].is_leaf()) {
+        const int p = clusters_->patches()[nodes[n].first];
+        node_emits_[n] = scene_.material_of(scene_.patches[p]).is_emitter();
+        node_crossed_[n] = visibility_ && is_crossed(hierarchy_.root(p));
+        continue;
+      }
+      for (int child : nodes[n].children) {
+        node_emits_[n] |= node_emits_[child];
+        node_crossed_[n] |= node_crossed_[child];
+      }
+    }
+    descend(end_of_node(ClusterTree::kRoot), end_of_node(ClusterTree::kRoot), pairs, max_pairs);
+    // In the patches' order, as without clusters: the same pairs refine to the same links in the same order.
+    std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) {
+      return std::tie(a.first->patch, a.second->patch, a.first->key, a.second->key) <
+             std::tie(b.first->patch, b.second->patch, b.first->key, b.second->key);
+    });
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cluster_links_.size(), 64), [&](const auto& range) {
+      enable_flush_to_zero();
+      for (std::size_t i = range.begin(); i != range.end(); ++i)
+        cluster_links_[i].visible_fraction = cluster_visible_fraction(cluster_links_[i]);
+    });
+    // Links that every ray saw blocked carry nothing.
+    cluster_links_.erase(std::remove_if(cluster_links_.begin(), cluster_links_.end(),
+                                        [](const ClusterLink& l) { return !(l.visible_fraction > 0); }),
+                         cluster_links_.end());
+  } else {
+    for (const auto& [p, q] : initial_pairs(scene_, max_pairs)) pairs.emplace_back(&hierarchy_.root(p), &hierarchy_.root(q));
+  }
+  if (pairs.size() + cluster_links_.size() > max_pairs)
+    throw MemoryBudgetError(fmt::format(
+        "{} patches make more than {} facing pairs and cluster links: with a link each, they need more than the memory budget of {} MiB "
         "(--memory-budget) before any subdivision",
         patches, max_pairs, budget_.max_bytes >> 20));
-  pair_count_ = pairs.size();
+  pair_count_ = pairs.size() + cluster_links_.size();
   std::vector<std::vector<Link>> per_pair(pairs.size());
   std::atomic<std::size_t> done{0};
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pairs.size(), 1), [&](const auto& range) {
     enable_flush_to_zero();
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       if (progress_ && progress_->cancelled()) throw Interrupted();
-      refine(hierarchy_.root(pairs[i].first), hierarchy_.root(pairs[i].second), per_pair[i], true, nullptr);
+      refine(*pairs[i].first, *pairs[i].second, per_pair[i], true, nullptr);
       const std::size_t finished = ++done;
       if (progress_ && (finished % 64 == 0 || finished == pairs.size()))
         progress_->update("refine", static_cast<double>(finished), static_cast<double>(pairs.size()));
@@ -626,6 +690,144 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
   links.reserve(total);
   for (auto& batch : per_pair) links.insert(links.end(), batch.begin(), batch.end());
   return links;
+}
+
+LinkEnd Refiner::end_of_node(int node) {
+  const ClusterNode& n = clusters_->node(node);
+  if (n.is_leaf()) return {-1, &hierarchy_.root(clusters_->patches()[n.first])};
+  return {node, nullptr};
+}
+
+namespace {
+
+// What the descent needs of an end: a bounding sphere and box, its area, and its plane if it has one.
+struct EndShape {
+  Vec3 centre{0.0};
+  double radius = 0, area = 0;
+  Box box;
+  const Patch* plane = nullptr;
+};
+
+EndShape shape_of(const LinkEnd& end, const ClusterTree& tree, const Scene& scene) {
+  EndShape shape;
+  if (end.element) {
+    const Element& e = *end.element;
+    shape.centre = centroid(e);
+    shape.radius = bounding_radius(e, shape.centre);
+    shape.area = e.area;
+    shape.box = {e.corners[0], e.corners[0]};
+    for (int i = 1; i < e.corner_count; ++i) {
+      shape.box.lo = glm::min(shape.box.lo, e.corners[i]);
+      shape.box.hi = glm::max(shape.box.hi, e.corners[i]);
+    }
+    shape.plane = &scene.patches[e.patch];
+    return shape;
+  }
+  const ClusterNode& n = tree.node(end.node);
+  shape.centre = n.centre;
+  shape.radius = n.radius;
+  shape.area = n.area;
+  shape.box = n.box;
+  return shape;
+}
+
+}  // namespace
+
+void Refiner::descend(const LinkEnd& x, const LinkEnd& y, std::vector<std::pair<Element*, Element*>>& pairs,
+                      std::size_t max_pairs) {
+  if (pairs.size() + cluster_links_.size() > max_pairs) return;
+  const ClusterTree& tree = *clusters_;
+  if (x.node >= 0 && x.node == y.node) {
+    const ClusterNode& n = tree.node(x.node);
+    const LinkEnd c0 = end_of_node(n.children[0]), c1 = end_of_node(n.children[1]);
+    descend(c0, c0, pairs, max_pairs);
+    descend(c1, c1, pairs, max_pairs);
+    descend(c0, c1, pairs, max_pairs);
+    return;
+  }
+  const double tolerance = 1e-9 * scene_.size();
+  if (x.element && y.element) {
+    Element* r = x.element->patch < y.element->patch ? x.element : y.element;
+    Element* s = r == x.element ? y.element : x.element;
+    if (facing_pair(scene_, r->patch, s->patch, tolerance)) pairs.emplace_back(r, s);
+    return;
+  }
+  const EndShape sx = shape_of(x, tree, scene_), sy = shape_of(y, tree, scene_);
+  // A surface neither sees nor lights what lies wholly behind its plane.
+  if (sx.plane && box_behind(sy.box, *sx.plane, tolerance)) return;
+  if (sy.plane && box_behind(sx.box, *sy.plane, tolerance)) return;
+  // No point of one end can see more than A/(pi d^2) of the other, d the gap between their spheres:
+  // where that is at most Feps both ways, so is what the link's approximation can get wrong.
+  const double gap = glm::length(sx.centre - sy.centre) - sx.radius - sy.radius;
+  // A cluster link spreads its light evenly over what a surface cut by another can see and what it
+  // cannot: an emitter's light would leak under a box standing on it, so that light is refined below.
+  const auto emits = [&](const LinkEnd& end) {
+    return end.element ? scene_.material_of(scene_.patches[end.element->patch]).is_emitter() : node_emits_[end.node] != 0;
+  };
+  const auto crossed = [&](const LinkEnd& end) {
+    return end.element ? visibility_ && is_crossed(*end.element) : node_crossed_[end.node] != 0;
+  };
+  const bool direct_into_crossed = (emits(x) && crossed(y)) || (emits(y) && crossed(x));
+  if (gap > 0 && !direct_into_crossed && std::max(sx.area, sy.area) / (M_PI * gap * gap) <= settings_.eps) {
+    cluster_links_.push_back({x, y, 1.0f});
+    return;
+  }
+  // Open the larger end: a cluster into its two children, an element into its four, but an element
+  // only once the ends are apart (near ones refine below as element pairs, as without clusters).
+  const auto openable = [&](const LinkEnd& end) {
+    return end.node >= 0 || (gap > 0 && end.element->area > min_area_ && end.element->depth < kMaxDepth);
+  };
+  const bool open_x = openable(x) && (!openable(y) || sx.radius >= sy.radius);
+  const LinkEnd& opened = open_x ? x : y;
+  const LinkEnd& other = open_x ? y : x;
+  if (opened.node >= 0) {
+    const ClusterNode& n = tree.node(opened.node);
+    for (int child : n.children) descend(end_of_node(child), other, pairs, max_pairs);
+    return;
+  }
+  Element& e = *opened.element;
+  if (e.split()) count_split();
+  for (auto& child : e.children) descend({-1, child.get()}, other, pairs, max_pairs);
+}
+
+// The share of stratified rays between points of the two ends that arrive, a cluster's points drawn
+// over its patches by area; only rays between points that face each other count.
+float Refiner::cluster_visible_fraction(const ClusterLink& link) {
+  if (!visibility_) return 1.0f;
+  const ClusterTree& tree = *clusters_;
+  const int n = settings_.samples;
+  const auto seed_of = [](const LinkEnd& end) { return end.element ? end.element->key : static_cast<std::uint64_t>(end.node); };
+  SampleRng rng(mix_seed(seed_of(link.a), seed_of(link.b) ^ (link.a.element ? 0xE1u : 0xC1u)));
+  const auto pick_a = stratified_unit_square(n, rng);
+  const auto pick_b = stratified_unit_square(n, rng);
+  const auto point_of = [&](const LinkEnd& end, std::pair<double, double> pick, Vec3& normal) {
+    if (end.element) {
+      normal = scene_.patches[end.element->patch].normal;
+      return end.element->point(pick.first, pick.second);
+    }
+    const Patch& p = scene_.patches[tree.patch_at(end.node, pick.first)];
+    normal = p.normal;
+    return polygon_point(p.corners, p.corner_count, pick.second, rng.uniform());
+  };
+  int seen = 0, facing = 0;
+  for (int start = 0; start < n; start += 16) {
+    const int count = std::min(16, n - start);
+    Vec3 from[16], to[16], from_normals[16], to_normals[16];
+    bool visible[16];
+    for (int i = 0; i < count; ++i) {
+      from[i] = point_of(link.a, pick_a[start + i], from_normals[i]);
+      to[i] = point_of(link.b, pick_b[start + i], to_normals[i]);
+    }
+    visibility_->visible(from, from_normals, to, to_normals, count, visible);
+    for (int i = 0; i < count; ++i) {
+      const Vec3 d = to[i] - from[i];
+      if (glm::dot(d, from_normals[i]) <= 0 || glm::dot(d, to_normals[i]) >= 0) continue;
+      ++facing;
+      seen += visible[i];
+    }
+  }
+  rays_ += static_cast<std::uint64_t>(n);
+  return facing > 0 ? static_cast<float>(seen) / static_cast<float>(facing) : 0.0f;
 }
 
 bool Refiner::refine_again(std::vector<Link>& links, const std::vector<double>& element_brightness) {

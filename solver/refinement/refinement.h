@@ -36,6 +36,20 @@ struct Link {
   bool unoccluded;
 };
 
+// One end of a cluster link: a cluster of the cluster tree, or an element of a patch.
+struct LinkEnd {
+  int node = -1;               // ClusterTree node (an inner one: a leaf is its patch's root element), or -1
+  Element* element = nullptr;  // where node is -1
+};
+
+// Light exchanged both ways between two ends far enough apart, at least one of them a cluster: every
+// surface of one end gathers from the other as from a point source with its surfaces' directional
+// intensity (solver/solve/cluster_transfer.h).
+struct ClusterLink {
+  LinkEnd a, b;
+  float visible_fraction;    // of its sample rays between the two ends' surfaces
+};
+
 // Thrown inside refinement when the link or memory budget is exceeded; the caller coarsens.
 struct BudgetExceeded {
   bool memory = false;  // the memory budget, not the link budget
@@ -46,6 +60,10 @@ struct RefinementBudget {
   std::size_t max_bytes = 0;     // 0 = unlimited
 };
 
+// The process before any scene (libraries, Embree, TBB), as the memory estimate counts it: a
+// --memory-budget must be more than this to hold any scene at all.
+constexpr std::size_t kFixedBakeMib = 32;
+
 // The whole bake's memory (hierarchy, links, solve, gather, meshes), estimated from what it holds.
 std::size_t estimated_bake_bytes(std::size_t patches, std::size_t pairs, std::size_t elements, std::size_t links);
 
@@ -53,16 +71,21 @@ class Refiner {
  public:
   // brightness: per patch, the largest channel of its current radiosity relative to the brightest
   // emitter (only the BF oracle reads it). visibility may be null when the plan traces no rays.
+  // clusters: where given, refinement starts from its root (settings.clusters), else from every pair of patches.
   Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementOracle& oracle,
           const SolverSettings& settings, const VisibilityOracle* visibility, ProgressObserver* progress,
-          RefinementBudget budget = {});
+          RefinementBudget budget = {}, const ClusterTree* clusters = nullptr);
 
-  // Links from every facing pair of patches, in a fixed order.
+  // Links from every facing pair of patches that no cluster link serves, in a fixed order.
   std::vector<Link> refine_all(const std::vector<double>& patch_brightness);
+  // The cluster links of the last refine_all, in a fixed order.
+  const std::vector<ClusterLink>& cluster_links() const { return cluster_links_; }
   // Refines existing links again with new brightness (BF); returns whether any link was split.
   bool refine_again(std::vector<Link>& links, const std::vector<double>& element_brightness);
 
   std::uint64_t rays() const { return rays_.load(); }
+  // Elements of the hierarchy so far (the roots and every child split off), as the memory estimate counts them.
+  std::size_t elements() const { return element_count_.load(); }
   // The penumbra weight's work: elements that cast weight rays, the emitters they cast them toward, and
   // the patches found in those emitters' shafts (none where shaft culling is off).
   std::size_t weight_elements_traced() const { return weight_elements_traced_.load(); }
@@ -75,6 +98,12 @@ class Refiner {
 
  private:
   struct Verdicts;
+  // From ends x and y down: cluster links where both are far enough apart, else the facing element
+  // pairs under them, for refine().
+  void descend(const LinkEnd& x, const LinkEnd& y, std::vector<std::pair<Element*, Element*>>& pairs,
+               std::size_t max_pairs);
+  LinkEnd end_of_node(int node);
+  float cluster_visible_fraction(const ClusterLink& link);
   // may_touch: the parent pair touched (pairs under a pair that does not touch never do). within: where
   // the parent pair's shaft may hold patches (null: not yet searched).
   void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch, const std::vector<int>* within);
@@ -112,7 +141,10 @@ class Refiner {
   std::vector<int> emitters_;
   std::vector<std::vector<int>> touching_patches_;  // per patch, the other patches that touch or cross it
   bool culls_shafts_;                          // rays are traced and --shaft-culling is on
-  std::unique_ptr<ClusterTree> clusters_;      // the shafts' spatial index, where they are culled
+  // The shafts' spatial index where they are culled: the cluster tree refinement descends, or one of its
+  // own where it descends none (--clusters off).
+  const ClusterTree* shaft_index_ = nullptr;
+  std::unique_ptr<ClusterTree> own_shaft_index_;
   double shaft_tolerance_;
   std::mutex weight_stats_mutex_;
   std::vector<char> weight_emitter_traced_;    // per patch, as counted by weight_emitters_traced()
@@ -123,7 +155,11 @@ class Refiner {
   std::atomic<std::uint64_t> rays_{0};
   std::atomic<std::size_t> link_count_{0};
   std::atomic<std::size_t> element_count_{0};
-  std::size_t pair_count_ = 0;  // initial pairs of the current refinement, for the memory estimate
+  std::size_t pair_count_ = 0;  // initial pairs and cluster links of the current refinement, for the memory estimate
+  const ClusterTree* clusters_;
+  std::vector<ClusterLink> cluster_links_;
+  // Per cluster node: whether a patch under it emits, and whether one is crossed by another surface.
+  std::vector<char> node_emits_, node_crossed_;
 };
 
 // The minimum element area in force: settings.min_area, or 1e-5 of the scene's total area when 0.

@@ -263,13 +263,17 @@ TEST(Shaft, CulledBakesAgreeWithBruteForceWithFewerRays) {
     EXPECT_GT(culled.weight_occluders, 0u) << name;
     EXPECT_EQ(brute.links_unoccluded, 0u) << name;
     EXPECT_EQ(brute.weight_occluders, 0u) << name;
+    // Cluster links (M4 at this Feps has some) are never culled, and the line says so.
+    EXPECT_EQ(culled.cluster_links, brute.cluster_links) << name;
+    const std::string cluster_clause =
+        culled.cluster_links == 0 ? "" : ", and all " + with_commas(culled.cluster_links) + " cluster links";
     const std::string culled_note = effects_per_link_note(culled, on.plan, on.settings);
     EXPECT_EQ(culled_note.rfind("visibility: " + with_commas(culled.links_traced) + " of " + with_commas(culled.links) +
-                                    " links need rays (the rest have empty shafts); weighting: 1 emitter, ", 0),
+                                    " links need rays (the rest have empty shafts)" + cluster_clause + "; weighting: 1 emitter, ", 0),
               0u) << culled_note;
     const std::string brute_note = effects_per_link_note(brute, off.plan, off.settings);
-    EXPECT_EQ(brute_note.rfind("visibility: all " + with_commas(brute.links) + " links need rays (--shaft-culling off); "
-                               "weighting: 1 emitter (rays from ", 0),
+    EXPECT_EQ(brute_note.rfind("visibility: all " + with_commas(brute.links) + " links need rays (--shaft-culling off)" +
+                                   cluster_clause + "; weighting: 1 emitter (rays from ", 0),
               0u) << brute_note;
   }
 }

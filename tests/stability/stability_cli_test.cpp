@@ -146,7 +146,8 @@ TEST_F(BadInput, BadOptions) {
   dir_.write("scene.mtl", kLampMtl);
   const std::vector<std::pair<std::string, std::string>> options_and_messages = {
       {"--no-such-option", "--no-such-option"}, {"--eps -1", "--eps -1"}, {"--samples 0", "--samples 0"},
-      {"--oracle xyz", "'xyz'"}};
+      {"--oracle xyz", "'xyz'"},
+      {"--memory-budget 32", "--memory-budget 32 must be 0 (automatic) or at least 33 MiB"}};
   for (const auto& [option, message] : options_and_messages) {
     SCOPED_TRACE(option);
     expect_run_failure(quoted(scene) + " " + option, 2, message);
@@ -196,13 +197,14 @@ fs::path write_cornell_probes(const TempDir& dir) {
 
 std::string cornell_bake(const fs::path& outdir, const std::string& options, const fs::path& probes) {
   return "bake " + quoted(example("cornell")) + " -o " + quoted(outdir) + " --eps 0.05 --vertex-colors --probe " +
-         quoted(probes) + " --progress plain " + options;
+         quoted(probes) + " --lightmaps --lightmap-res 32 --progress plain " + options;
 }
 
 nlohmann::json objects_of(const fs::path& stats) { return nlohmann::json::parse(read_text(stats)).at("objects"); }
 
-// The same bake twice, and on 1 and 2 threads: the same objects' radiosity and the same mesh bytes.
-// Every number written (mesh vertices and radiosity, probes) is finite.
+// The same bake twice, and on 1 and 2 threads: the same objects' radiosity and the same mesh, probe and
+// lightmap bytes (--threads bounds the rasteriser's texel gathering too). Every number written (mesh
+// vertices and radiosity, probes) is finite.
 TEST(Outputs, DeterministicAcrossRunsAndThreadsAndFinite) {
   const TempDir dir;
   const fs::path probes = write_cornell_probes(dir);
@@ -214,6 +216,13 @@ TEST(Outputs, DeterministicAcrossRunsAndThreadsAndFinite) {
     EXPECT_EQ(objects_of(a / "stats.json"), objects_of(other / "stats.json")) << other;
     EXPECT_TRUE(read_text(a / "mesh.ply") == read_text(other / "mesh.ply")) << other << "/mesh.ply differs";
     EXPECT_TRUE(read_text(a / "probe.csv") == read_text(other / "probe.csv")) << other << "/probe.csv differs";
+    std::size_t lightmaps = 0;
+    for (const auto& entry : fs::directory_iterator(a / "lightmaps")) {
+      ++lightmaps;
+      const fs::path same = other / "lightmaps" / entry.path().filename();
+      EXPECT_TRUE(read_text(entry.path()) == read_text(same)) << same << " differs";
+    }
+    EXPECT_GT(lightmaps, 0u);
   }
 
   const PlyMesh mesh = read_ply(a / "mesh.ply");
@@ -332,16 +341,27 @@ TEST(Budgets, MemoryBudgetCoarsensWithAWarning) {
 }
 
 // A budget that not even the unsubdivided patches fit stops the bake with exit code 7, naming the
-// option, and writes nothing.
+// option and what does not fit (room938's 938 patches and their roots need 4.1 MiB beside the process's
+// 32 MiB, its 149,526 facing pairs with their links 32 MiB more), and writes nothing.
 TEST(Budgets, MemoryBudgetBelowTheUnsubdividedSceneStopsWithExitCode7) {
   const TempDir dir;
   const fs::path out = dir.path() / "out";
-  const CommandResult r = run_cli("bake " + quoted(example("cornell")) + " -o " + quoted(out) +
-                                      " --memory-budget 1 --progress plain",
-                                  dir.path(), 60);
-  EXPECT_EQ(r.exit_code, 7) << r.err;
-  EXPECT_TRUE(contains(r.err, "memory budget of 1 MiB (--memory-budget)")) << r.err;
-  EXPECT_FALSE(fs::exists(out));
+  // Without clusters every facing pair is listed: 40 MiB cannot hold room938's (with clusters it bakes).
+  struct Case {
+    const char* budget;
+    const char* what;
+    const char* options;
+  };
+  for (const auto& [budget, what, options] : {Case{"34", "the scene's 938 patches alone need 37 MiB", ""},
+                                               Case{"40", "938 patches make more than ", " --clusters off"}}) {
+    const CommandResult r = run_cli("bake " + quoted(example("room938")) + " -o " + quoted(out) + " --memory-budget " +
+                                        budget + options + " --progress plain",
+                                    dir.path(), 60);
+    EXPECT_EQ(r.exit_code, 7) << r.err;
+    EXPECT_TRUE(contains(r.err, what)) << r.err;
+    EXPECT_TRUE(contains(r.err, std::string("memory budget of ") + budget + " MiB (--memory-budget)")) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
 }
 
 }  // namespace
