@@ -15,59 +15,39 @@ visible form factor summed.
 import argparse
 import json
 import os
+import sys
 
 import numpy as np
 
+# The cells are the ones face_means.py probes the bake at (same points, so the two means compare).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "accuracy"))
+from face_means import cell_centres, read_faces  # noqa: E402
 
-def read_obj(path):
-    """Vertices; faces as (object, material, vertex indices); materials as name -> (Kd, Ke)."""
-    vertices, faces, materials = [], [], {}
-    obj, material = None, None
+
+def face_materials(path):
+    """Per OBJ f line, in order, its material's (Kd, Ke), read from the OBJ's mtllib."""
+    table, used, current = {}, [], None
     for line in open(path):
         words = line.split()
-        if not words:
-            continue
-        if words[0] == "v":
-            vertices.append([float(x) for x in words[1:4]])
-        elif words[0] == "o":
-            obj = words[1]
-        elif words[0] == "usemtl":
-            material = words[1]
-        elif words[0] == "f":
-            faces.append((obj, material, [int(w.split("/")[0]) - 1 for w in words[1:]]))
-        elif words[0] == "mtllib":
-            current = None
+        if words and words[0] == "mtllib":
+            name = None
             for mline in open(os.path.join(os.path.dirname(path), words[1])):
                 m = mline.split()
-                if not m:
-                    continue
-                if m[0] == "newmtl":
-                    current = m[1]
-                    materials[current] = [np.zeros(3), np.zeros(3)]
-                elif m[0] in ("Kd", "Ke"):
-                    materials[current][0 if m[0] == "Kd" else 1] = np.array([float(x) for x in m[1:4]])
-    return np.array(vertices), faces, materials
+                if m and m[0] == "newmtl":
+                    name = m[1]
+                    table[name] = [np.zeros(3), np.zeros(3)]
+                elif m and m[0] in ("Kd", "Ke"):
+                    table[name][m[0] == "Ke"] = np.array([float(x) for x in m[1:4]])
+        elif words and words[0] == "usemtl":
+            current = words[1]
+        elif words and words[0] == "f":
+            used.append((current, *table[current]))
+    return used
 
 
 def unit_normal(corners):
     n = np.cross(corners[1] - corners[0], corners[2] - corners[0])
     return n / np.linalg.norm(n)
-
-
-def cell_centres(corners, n):
-    """Centres of an n x n grid of cells (quads, bilinear) or of n^2 sub-triangles (triangles)."""
-    if len(corners) == 4:
-        g = (np.arange(n) + 0.5) / n
-        u, v = [a.ravel()[:, None] for a in np.meshgrid(g, g, indexing="ij")]
-        return (1 - u) * (1 - v) * corners[0] + u * (1 - v) * corners[1] + u * v * corners[2] + (1 - u) * v * corners[3]
-    a, b, c = corners
-    points = []
-    for i in range(n):
-        for j in range(n - i):
-            points.append(a + (b - a) * (i + 1 / 3) / n + (c - a) * (j + 1 / 3) / n)
-            if i + j < n - 1:
-                points.append(a + (b - a) * (i + 2 / 3) / n + (c - a) * (j + 2 / 3) / n)
-    return np.array(points)
 
 
 def lambert(x, n, polygon):
@@ -95,7 +75,7 @@ def lambert(x, n, polygon):
 
 def convex_planes(vertices, faces, obj):
     """Outward (normal, offset) planes of a closed convex object's faces."""
-    polygons = [vertices[ids] for name, _, ids in faces if name == obj]
+    polygons = [vertices[ids] for name, ids in faces if name == obj]
     if not polygons:
         raise SystemExit(f"no object named {obj}")
     centre = np.vstack(polygons).mean(axis=0)
@@ -168,20 +148,21 @@ def main():
     parser.add_argument("--faces", default="", help="comma-separated face indices (default: all)")
     parser.add_argument("-o", "--output", required=True)
     args = parser.parse_args()
-    vertices, faces, materials = read_obj(args.scene)
-    emitter_faces = [i for i, (_, mat, _) in enumerate(faces) if materials[mat][1].max() > 0]
-    emitters = [vertices[faces[i][2]] for i in emitter_faces]
+    vertices, faces = read_faces(args.scene)
+    materials = face_materials(args.scene)
+    emitter_faces = [i for i, (_, _, ke) in enumerate(materials) if ke.max() > 0]
+    emitters = [vertices[faces[i][1]] for i in emitter_faces]
     occluders = [convex_planes(vertices, faces, o) for o in args.occluders.split(",") if o]
     chosen = [int(i) for i in args.faces.split(",")] if args.faces else range(len(faces))
     rng = np.random.default_rng(args.seed)
     rows = []
     for i in chosen:
-        obj, mat, ids = faces[i]
-        kd, ke = materials[mat]
+        obj, ids = faces[i]
+        mat, kd, _ = materials[i]
         if i in emitter_faces:
             continue
         per_emitter = face_direct(vertices[ids], emitters, occluders, args.n, args.m, rng)
-        irradiance = sum(materials[faces[j][1]][1] * f for j, f in zip(emitter_faces, per_emitter))
+        irradiance = sum(materials[j][2] * f for j, f in zip(emitter_faces, per_emitter))
         rows.append({"face": i, "object": obj, "material": mat, "form_factor": float(per_emitter.sum()),
                      "direct": (kd * irradiance).tolist()})
         print(f"face {i} ({obj}): F {per_emitter.sum():.6f}, direct {np.round(kd * irradiance, 5)}", flush=True)
