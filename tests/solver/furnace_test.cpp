@@ -3,6 +3,12 @@
 // values from the exact form factors. The stopping rule must get there for rho near one.
 #include <gtest/gtest.h>
 
+#include <memory>
+
+#include "solver/hierarchy/element_tree.h"
+#include "solver/plan/effect_plan.h"
+#include "solver/refinement/refinement.h"
+#include "solver/solve/radiosity_solve.h"
 #include "tests/solver/test_scenes.h"
 
 namespace penumbra {
@@ -52,6 +58,41 @@ INSTANTIATE_TEST_SUITE_P(Reference, CubeLitFromTop,
                          ::testing::Values(CubeCase{0.5, 1.0909091, 0.1817458, 0.1818363},
                                            CubeCase{0.9, 2.3728814, 1.5253106, 1.5254520}),
                          [](const auto& info) { return "rho_0" + std::to_string(int(info.param.rho * 100)); });
+
+// The same cube at the defaults, subdivided: against the continuous face means (each face's mean of
+// B(x), which the six-patch values above are not) of an independent collocation solve,
+// tests/reference/path_tracer_test.py's cube_face_means_by_collocation at 36 x 36 squares a face
+// (at 12 and 24 squares it is within 0.12% of these), and against energy conservation, sum of (B - E) over
+// the six unit faces = 1 / (1/rho - 1) = 1 for rho = 0.5. Both with the closed scene's rescale of every
+// leaf's form factors to 1 and without it, where the form factors as refined decide alone.
+constexpr double kCubeTop = 1.10428, kCubeBottom = 0.17125, kCubeSide = 0.18112;
+
+TEST(CubeLitFromTopAtTheDefaults, MatchesTheContinuousFaceMeansWithAndWithoutTheRescale) {
+  const Scene scene = load_example("cube_top_emitter");
+  const SolverSettings settings;
+  const auto oracle = make_refinement_oracle(settings.oracle);
+  EffectPlan plan = plan_effects(scene, oracle->weighted());
+  ASSERT_TRUE(plan.closed_environment);
+  ASSERT_FALSE(plan.trace_visibility);
+  Hierarchy hierarchy(scene);
+  Refiner refiner(hierarchy, plan, *oracle, settings, nullptr, nullptr);
+  const std::vector<double> brightness = {1, 0, 0, 0, 0, 0};
+  const std::vector<Link> links = refiner.refine_all(brightness);
+  const double continuous[6] = {kCubeTop, kCubeBottom, kCubeSide, kCubeSide, kCubeSide, kCubeSide};
+  for (const bool rescaled : {true, false}) {
+    plan.closed_environment = rescaled;
+    const SolveResult solved = solve_radiosity(hierarchy, links, plan, settings, nullptr);
+    double reflected = 0;
+    for (int p = 0; p < hierarchy.patch_count(); ++p) {
+      const double b = solved.radiosity[hierarchy.root(p).index].r;
+      reflected += b - scene.material_of(scene.patches[p]).emission.r;
+      EXPECT_NEAR(b, continuous[p], 0.01 * continuous[p]) << "face " << p << (rescaled ? ", rescaled" : ", as refined");
+    }
+    // Rescaling each leaf's row of form factors to 1 gives up reciprocity, and with it exact
+    // conservation (0.26% measured); as refined, the estimates keep it (0.03%).
+    EXPECT_NEAR(reflected, 1.0, rescaled ? 5e-3 : 1e-3) << (rescaled ? "rescaled" : "as refined");
+  }
+}
 
 }  // namespace
 }  // namespace penumbra
