@@ -248,11 +248,11 @@ std::size_t Refiner::weight_occluders() const {
   return static_cast<std::size_t>(std::count(weight_occluder_.begin(), weight_occluder_.end(), 1));
 }
 
-ShaftSearch Refiner::search_shaft_between(const Element& a, const Element& b, const std::vector<int>* within) const {
-  if (within && within->empty()) return {};
+ShaftSearch Refiner::search_shaft_between(const Element& a, const Element& b, const ShaftSearch* parent) const {
+  if (parent && parent->nodes.empty()) return {};
   const Shaft shaft(a.corners, a.corner_count, scene_.patches[a.patch].normal, b.corners, b.corner_count,
                     scene_.patches[b.patch].normal, visibility_->lift(), shaft_tolerance_);
-  return search_shaft(shaft, *shaft_index_, scene_, within);
+  return search_shaft(shaft, *shaft_index_, scene_, parent);
 }
 
 // Whether the emitter's shaft to e holds no patch, so that its weight rays would all arrive; the patch
@@ -542,7 +542,7 @@ Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element&
   return e;
 }
 
-void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch, const std::vector<int>* within) {
+void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch, const ShaftSearch* parent) {
   const Vec3& nr = scene_.patches[r.patch].normal;
   const Vec3& ns = scene_.patches[s.patch].normal;
   const bool touching = may_touch && elements_touch(r, nr, s, ns, touch_tolerance_);
@@ -550,9 +550,9 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   const bool s_splittable = s.area > min_area_ && s.depth < kMaxDepth;
   // A pair searched from the root that neither element can split would pay a whole search (most often a
   // long one, across the scene) to spare one link's rays: it is traced.
-  const bool searched = culls_shafts_ && (within || r_splittable || s_splittable);
-  const std::vector<int> shaft_nodes = searched ? search_shaft_between(r, s, within).nodes : std::vector<int>{};
-  const bool unoccluded = !visibility_ || (searched && shaft_nodes.empty());
+  const bool searched = culls_shafts_ && (parent || r_splittable || s_splittable);
+  const ShaftSearch shaft_search = searched ? search_shaft_between(r, s, parent) : ShaftSearch{};
+  const bool unoccluded = !visibility_ || (searched && shaft_search.nodes.empty());
   const Verdicts v = evaluate(r, s, touching, unoccluded);
   // Where a surface cuts through a receiver, light may reach one side of the cut and not the other,
   // which samples cannot tell: such a receiver is split down to the minimum area (the source need
@@ -569,11 +569,11 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
     // Two tasks may split the same element at once: only the one whose call created the children counts them.
     if (split->split()) count_split();
     const auto refine_child = [&](int c, std::vector<Link>& links) {
-      const std::vector<int>* child_within = culls_shafts_ ? &shaft_nodes : nullptr;
+      const ShaftSearch* searched_above = culls_shafts_ ? &shaft_search : nullptr;
       if (split == &r)
-        refine(*split->children[c], s, links, touching, child_within);
+        refine(*split->children[c], s, links, touching, searched_above);
       else
-        refine(r, *split->children[c], links, touching, child_within);
+        refine(r, *split->children[c], links, touching, searched_above);
     };
     if (r.depth + s.depth >= kParallelDepth) {
       for (int c = 0; c < 4; ++c) refine_child(c, out);

@@ -104,11 +104,11 @@ class Refiner {
                std::size_t max_pairs);
   LinkEnd end_of_node(int node);
   float cluster_visible_fraction(const ClusterLink& link);
-  // may_touch: the parent pair touched (pairs under a pair that does not touch never do). within: where
-  // the parent pair's shaft may hold patches (null: not yet searched).
-  void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch, const std::vector<int>* within);
+  // may_touch: the parent pair touched (pairs under a pair that does not touch never do). parent: the
+  // parent pair's shaft search (null: none).
+  void refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch, const ShaftSearch* parent);
   // The search for patches that may block rays between a and b (search_shaft, shaft.h).
-  ShaftSearch search_shaft_between(const Element& a, const Element& b, const std::vector<int>* within) const;
+  ShaftSearch search_shaft_between(const Element& a, const Element& b, const ShaftSearch* parent) const;
   // unoccluded: every sample is visible, no ray is cast.
   Verdicts evaluate(Element& r, Element& s, bool touching, bool unoccluded);
   struct Estimate {

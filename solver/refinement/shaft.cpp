@@ -151,13 +151,16 @@ constexpr std::size_t kUndecidedBeforeFaces = 8;
 constexpr int kMaxVisits = 64;
 }  // namespace
 
-ShaftSearch search_shaft(const Shaft& shaft, const ClusterTree& tree, const Scene& scene, const std::vector<int>* within) {
+ShaftSearch search_shaft(const Shaft& shaft, const ClusterTree& tree, const Scene& scene, const ShaftSearch* parent) {
   ShaftSearch result;
   if (tree.nodes().empty()) return result;
+  // What blocks the parent's shaft most often blocks its children's: unless a plane rules it out, the
+  // child's shaft counts as holding it, and the faces that could rule it out are not worth their cost.
+  if (parent && parent->found >= 0 && shaft.look(scene.patches[parent->found]) != Shaft::Look::outside) return *parent;
   // Reused by the thread's searches: one a pair, millions a bake, each would allocate its own.
   thread_local std::vector<int> to_visit;
-  if (within)
-    to_visit.assign(within->rbegin(), within->rend());
+  if (parent)
+    to_visit.assign(parent->nodes.rbegin(), parent->nodes.rend());
   else
     to_visit.assign(1, ClusterTree::kRoot);
   const auto patch_of = [&](int leaf) { return tree.patches()[tree.node(leaf).first]; };

@@ -70,12 +70,12 @@ class Shaft {
 
 struct ShaftSearch {
   std::vector<int> nodes;  // cluster nodes that may hold a patch in the shaft; empty where it holds none
-  int found = -1;          // a patch found in the shaft; -1 where the search stopped before finding one
+  int found = -1;          // the patch found in the shaft, nodes[0]'s; -1 where the search stopped before
 };
 
-// Searches the cluster tree for a patch the shaft holds, within a budget of visits, from the parent
-// pair's nodes (within; null: the root). Its nodes are what the pairs under the shaft's two polygons
-// search in turn (their shafts lie in it): the leaf found first, then every node not yet ruled out.
-ShaftSearch search_shaft(const Shaft& shaft, const ClusterTree& tree, const Scene& scene, const std::vector<int>* within);
+// Searches the cluster tree for a patch the shaft may hold, within a budget of visits, from the parent
+// pair's answer (null: from the root). Its nodes are what the pairs under the shaft's two polygons search
+// in turn (their shafts lie in it): the leaf found first, then every node not yet ruled out.
+ShaftSearch search_shaft(const Shaft& shaft, const ClusterTree& tree, const Scene& scene, const ShaftSearch* parent);
 
 }  // namespace penumbra

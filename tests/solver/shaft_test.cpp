@@ -164,7 +164,7 @@ TEST(Shaft, SearchIsEmptyOnlyWhereNoPatchMeets) {
       const Polygon quarter = polygon({c[q], 0.5 * (c[q] + c[(q + 1) % 4]), 0.25 * (c[0] + c[1] + c[2] + c[3]),
                                        0.5 * (c[q] + c[(q + 3) % 4])});
       const Shaft part = shaft_of(quarter, b, lift);
-      if (search_shaft(part, tree, scene, &search.nodes).nodes.empty()) {
+      if (search_shaft(part, tree, scene, &search).nodes.empty()) {
         ++quarters_empty;
         EXPECT_TRUE(none_meets(part)) << "pair " << pair << " quarter " << q;
       }
