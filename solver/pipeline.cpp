@@ -47,7 +47,20 @@ struct Refined {
   SolveResult solve;
   std::uint64_t rays = 0;
   std::size_t elements = 0;
+  std::size_t weight_elements_traced = 0, weight_emitters_traced = 0, weight_occluders = 0;
 };
+
+// 5480 as "5,480".
+std::string grouped(std::size_t n) {
+  std::string digits = std::to_string(n), out;
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  return out;
+}
+
+std::string counted(std::size_t n, const char* noun) { return fmt::format("{} {}{}", grouped(n), noun, n == 1 ? "" : "s"); }
 
 Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, const EffectPlan& plan,
                          const RefinementOracle& oracle, const VisibilityOracle* visibility, const ClusterTree* clusters,
@@ -83,6 +96,9 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
   }
   out.rays = refiner.rays();
   out.elements = refiner.elements();
+  out.weight_elements_traced = refiner.weight_elements_traced();
+  out.weight_emitters_traced = refiner.weight_emitters_traced();
+  out.weight_occluders = refiner.weight_occluders();
   return out;
 }
 
@@ -102,6 +118,24 @@ void validate_settings(const SolverSettings& s) {
   if (s.memory_budget_mb != 0 && s.memory_budget_mb <= kFixedBakeMib)
     throw OptionError(fmt::format("--memory-budget {} must be 0 (automatic) or at least {} MiB: the process itself takes {} MiB before any scene",
                                   s.memory_budget_mb, kFixedBakeMib + 1, kFixedBakeMib));
+}
+
+std::string effects_per_link_note(const SolveStats& stats, const EffectPlan& plan, const SolverSettings& settings) {
+  // Cluster links are not culled: where visibility is traced, each casts its rays.
+  const std::string cluster_links =
+      stats.cluster_links == 0 ? ""
+      : plan.trace_visibility  ? fmt::format(", and all {}", counted(stats.cluster_links, "cluster link"))
+                               : fmt::format(", nor any of {}", counted(stats.cluster_links, "cluster link"));
+  if (!plan.trace_visibility)
+    return fmt::format("visibility: none of {} needs rays (nothing can occlude){}", counted(stats.links, "link"), cluster_links);
+  std::string note = settings.shaft_culling == ShaftCulling::on
+                         ? fmt::format("visibility: {} of {} need rays (the rest have empty shafts)", grouped(stats.links_traced), counted(stats.links, "link"))
+                         : fmt::format("visibility: all {} need rays (--shaft-culling off)", counted(stats.links, "link"));
+  note += cluster_links;
+  if (!plan.weight_penumbrae) return note;
+  note += fmt::format("; weighting: {}", counted(stats.weight_emitters_traced, "emitter"));
+  if (settings.shaft_culling == ShaftCulling::on) note += fmt::format(", {}", counted(stats.weight_occluders, "occluder"));
+  return note + fmt::format(" (rays from {})", counted(stats.weight_elements_traced, "element"));
 }
 
 void resolve_memory_budget(SolverSettings& settings) {
@@ -170,10 +204,14 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
                                       refined.solve.iterations, refined.solve.residual));
   stats.eps = attempt.eps;
   stats.links = refined.links.size();
+  for (const Link& l : refined.links) ++(l.unoccluded ? stats.links_unoccluded : stats.links_traced);
   stats.cluster_links = refined.cluster_links;
   stats.rays = refined.rays;
   stats.elements = refined.elements;
   if (visibility) stats.refine_visibility = visibility->work();
+  stats.weight_elements_traced = refined.weight_elements_traced;
+  stats.weight_emitters_traced = refined.weight_emitters_traced;
+  stats.weight_occluders = refined.weight_occluders;
   stats.iterations = refined.solve.iterations;
   stats.residual = refined.solve.residual;
 

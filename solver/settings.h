@@ -22,6 +22,7 @@ enum class Transport { independent, mean, midpoint };
 enum class Reconstruction { gather, smooth };
 enum class LowerBound { sampled, zero };
 enum class Clustering { on, off };
+enum class ShaftCulling { on, off };
 
 struct SolverSettings {
   std::string oracle = "tebw";
@@ -40,6 +41,7 @@ struct SolverSettings {
   double gather_eps = 0.002;
   int gather_rays = 32;
   Clustering clusters = Clustering::on;
+  ShaftCulling shaft_culling = ShaftCulling::on;
 };
 
 template <class Choice>
@@ -60,6 +62,10 @@ inline const std::vector<ChoiceName<Clustering>>& choice_names(Clustering) {
   static const std::vector<ChoiceName<Clustering>> names{{Clustering::on, "on"}, {Clustering::off, "off"}};
   return names;
 }
+inline const std::vector<ChoiceName<ShaftCulling>>& choice_names(ShaftCulling) {
+  static const std::vector<ChoiceName<ShaftCulling>> names{{ShaftCulling::on, "on"}, {ShaftCulling::off, "off"}};
+  return names;
+}
 inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstruction) {
   static const std::vector<ChoiceName<Reconstruction>> names{{Reconstruction::gather, "gather"}, {Reconstruction::smooth, "smooth"}};
   return names;
@@ -67,7 +73,8 @@ inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstructio
 
 using SettingMember = std::variant<std::string SolverSettings::*, double SolverSettings::*, int SolverSettings::*,
                                    std::size_t SolverSettings::*, LowerBound SolverSettings::*, Transport SolverSettings::*,
-                                   Reconstruction SolverSettings::*, Clustering SolverSettings::*>;
+                                   Reconstruction SolverSettings::*, Clustering SolverSettings::*,
+                                   ShaftCulling SolverSettings::*>;
 
 struct SolverSettingRow {
   const char* name;      // the option is --name; stats.json's "settings" key is name
@@ -125,6 +132,11 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "on: refinement starts from a hierarchy of clusters over the patches, and groups of surfaces far enough apart "
        "that no point of one can see more than Feps of the other's area (A/(π d²)) exchange light through one cluster "
        "link instead of a link per pair of patches; off: every facing pair of patches is refined (n² pairs)"},
+      {"shaft-culling", &S::shaft_culling,
+       "on: a link, or an element's penumbra weight toward an emitter, whose shaft (the hull of the two pieces of "
+       "surface) is found to hold no patch sees its source whole and casts no rays (Haines & Wallace 1994; each search "
+       "has a budget, and pairs that cannot split are searched only under a pair that did); off: rays for every one, "
+       "the brute force that tests compare against. Cluster links (--clusters) are not culled: each traces its --samples rays"},
   };
   return table;
 }

@@ -177,6 +177,8 @@ void VisibilityOracle::trace(const Vec3* from, const Vec3* from_normals, const V
   counts.rays += static_cast<std::uint64_t>(count);
 }
 
+double VisibilityOracle::lift() const { return kOffset * size_; }
+
 VisibilityWork VisibilityOracle::work() const {
   VisibilityWork total;
   Clock::duration traced{0};

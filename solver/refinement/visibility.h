@@ -45,6 +45,8 @@ class VisibilityOracle {
                int count, bool* visible) const;
   // What visible() has traced so far, over every thread; each call is timed (two clock reads per packet).
   VisibilityWork work() const;
+  // How far end points are lifted off their surfaces, in scene units: what a shaft must hold.
+  double lift() const;
 
   // bench-rays' plain Embree loop: the packets visible() builds for these segments, per-segment normals,
   // traced as they are by rtcOccluded16 or lane by lane by rtcOccluded1. Writes the answers as visible()
