@@ -42,7 +42,7 @@ void setup_study(CLI::App& app, StudyOptions& o) {
                     "or a CSV i,j,r,g,b")
       ->capture_default_str();
   study->add_option("--converged-eps", s.converged_eps, "Feps of the converged CEB reference")->capture_default_str();
-  o.bake.add_to(*study, {"samples", "lower-bound", "threads"});
+  o.bake.add_to(*study, kSharedBakeSettings);
   study->add_option("--cycles", s.cycles,
                     "Cycles sample counts to bake beside (needs Blender; DIFFUSE bake, adaptive sampling and denoising off)")
       ->delimiter(',');

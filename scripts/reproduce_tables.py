@@ -5,6 +5,9 @@ Prints every table as markdown on stdout (progress goes to stderr). Usage:
   scripts/reproduce_tables.py [--penumbra build/penumbra] [--work DIR] [--converged-eps 2e-3]
                               [--threads 2] [--tables 1,2,3,4,938]
 The seed's numbers are printed beside Penumbra's; docs/results.md discusses the differences.
+Every bake and study runs with the seed's settings (SEED_SETTINGS: each link carries its oracle's own
+estimate, TEB's midpoint, and outputs interpolate the leaves, with no final gather); --defaults runs
+today's defaults instead.
 """
 import argparse
 import csv
@@ -21,6 +24,7 @@ EPS_TABLE_1_2 = [0.005, 0.006, 0.007, 0.008, 0.009, 0.010]
 F_M1 = 0.199824895698  # exact, reference-data.md
 F_M2 = 0.200043776075
 RECEIVER_KD = 0.5  # m1's receiver and m2's floor
+SEED_SETTINGS = ["--transport", "midpoint", "--reconstruction", "smooth"]
 
 # Feps: (CEB links, TEB links, the reduction as the seed printed it)
 SEED_TABLE_1 = {0.005: (4096, 3796, "7.3%"), 0.006: (4096, 3196, "22.0%"), 0.007: (4096, 2956, "27.8%"),
@@ -38,13 +42,18 @@ def log(message):
     print(message, file=sys.stderr, flush=True)
 
 
+def shown(args):
+    """The settings every run shares, as the printed commands show them."""
+    return "".join(" " + word for word in args.settings)
+
+
 def scene_path(name):
     return os.path.join(REPO, "examples", name, name + ".obj")
 
 
 def bake(args, scene, out, *options):
     command = [args.penumbra, "bake", scene_path(scene), "-o", out, "--threads", str(args.threads),
-               "--progress", "plain", *options]
+               "--progress", "plain", *args.settings, *options]
     started = time.monotonic()
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     with open(os.path.join(out, "stats.json")) as f:
@@ -59,7 +68,7 @@ def mean_radiosity(stats, name):
 
 def study(args, scene, out, *options):
     command = [args.penumbra, "study", scene_path(scene), "-o", out, "--threads", str(args.threads),
-               "--progress", "plain", *options]
+               "--progress", "plain", *args.settings, *options]
     log("  " + " ".join(command))
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     with open(os.path.join(out, "study.csv")) as f:
@@ -89,7 +98,7 @@ def tables_1_2(args, scene, seed, exact_f, receiver):
     title = "Table I, M1 (parallel unit squares)" if scene == "m1" else "Table II, M2 (perpendicular unit squares)"
     print(f"### {title}: links, CEB against TEB\n")
     print(f"Command per cell: `penumbra bake examples/{scene}/{scene}.obj -o OUT --oracle ceb|teb --eps E "
-          f"--threads {args.threads}`; F is the {receiver}'s mean radiosity / Kd {RECEIVER_KD} (exact {exact_f:.6f}).\n")
+          f"--threads {args.threads}{shown(args)}`; F is the {receiver}'s mean radiosity / Kd {RECEIVER_KD} (exact {exact_f:.6f}).\n")
     print("| Feps | seed CEB | seed TEB | seed reduction (as printed) | CEB links | TEB links | reduction | CEB leaves | TEB leaves "
           "| F (CEB) | F (TEB) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
@@ -110,7 +119,7 @@ def table_3(args, lower_bound):
                                            "--T", "25,35,45", "--lower-bound", lower_bound)
     print(f"### Table III, M3: RMS penumbra error (x1e-4), lower bound `{lower_bound}`\n")
     print(f"Command: `penumbra study examples/m3/m3.obj -o OUT --oracles ceb,cebw --eps 0.015,0.01 --T 25,35,45 "
-          f"--lower-bound {lower_bound} --threads {args.threads}`. Reference: {reference}. "
+          f"--lower-bound {lower_bound} --threads {args.threads}{shown(args)}`. Reference: {reference}. "
           f"Penumbra's RMS is relative to the reference maximum ({reference_max:.5g}); "
           f"the absolute RMS (x1e-4, radiosity units) follows in brackets.\n")
     print("| Feps | seed CEB | seed CEBW T=25 | T=35 | T=45 | CEB | CEBW T=25 | T=35 | T=45 | links CEB / CEBW 25 / 35 / 45 |")
@@ -133,7 +142,7 @@ def tables_4_5(args):
     for number, eps in (("IV", 0.015), ("V", 0.010)):
         print(f"### Table {number}, M4, Feps = {eps}\n")
         print(f"Command: `penumbra study examples/m4/m4.obj -o OUT --oracles ceb,tebw --eps 0.015,0.01 --T 25,35,45 "
-              f"--receiver floor --reference converged --converged-eps {args.converged_eps:g} --threads {args.threads}`. "
+              f"--receiver floor --reference converged --converged-eps {args.converged_eps:g} --threads {args.threads}{shown(args)}`. "
               f"Reference: {reference}. RMS relative to the reference maximum ({reference_max:.4g}); "
               f"time is each bake's wall seconds as its own process.\n")
         cells = [find_row(rows, "ceb", eps)] + [find_row(rows, "tebw", eps, T) for T in (25, 35, 45)]
@@ -157,7 +166,7 @@ def run_938(args):
     total = statistics.median(r["seconds"]["total"] for r in runs)
     print("### The 938-surface environment, TEBW, Feps 0.01, T 45\n")
     print(f"Command: `penumbra bake examples/room938/room938.obj -o OUT --oracle tebw --eps 0.01 --T 45 "
-          f"--threads {args.threads}` (median of {args.runs_938}).\n")
+          f"--threads {args.threads}{shown(args)}` (median of {args.runs_938}).\n")
     print("| | patches | time | links |")
     print("|---|---|---|---|")
     print("| seed (200 MHz R4400) | 938 | about 162 min | 640,709 |")
@@ -175,7 +184,10 @@ def main():
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--runs-938", type=int, default=1)
     parser.add_argument("--tables", default="1,2,3,4,938", help="which to run: 1, 2, 3, 4 (IV and V), 938")
+    parser.add_argument("--defaults", action="store_true",
+                        help="today's defaults (independent transport, final gather) instead of the seed's settings")
     args = parser.parse_args()
+    args.settings = [] if args.defaults else SEED_SETTINGS
     args.penumbra = os.path.abspath(args.penumbra)
     tables = set(args.tables.split(","))
     with tempfile.TemporaryDirectory() as temporary:

@@ -76,8 +76,8 @@ BakeOutcome bake_on_grid(const StudySettings& o, const StudyTools& tools, const 
   const fs::path out = work / "bake";
   std::vector<std::string> argv{tools.penumbra.string(), "bake", o.scene, "-o", out.string(), "--probe", probes.string(),
                                 "--progress", "plain"};
-  for (const char* shared : {"samples", "lower-bound", "threads"})
-    argv.insert(argv.end(), {std::string("--") + shared, setting_text(o.bake, solver_setting(shared))});
+  for (const std::string& shared : kSharedBakeSettings)
+    argv.insert(argv.end(), {"--" + shared, setting_text(o.bake, solver_setting(shared))});
   argv.insert(argv.end(), run_settings.begin(), run_settings.end());
   const fs::path log = work / "bake.log";
   fs::remove(log);
@@ -95,8 +95,10 @@ std::vector<Rgb> converged_reference(const StudySettings& o, const StudyTools& t
   double total_area = 0;
   for (const Patch& p : scene.patches) total_area += p.area;
   const double min_area = 1e-7 * total_area;
-  const std::string settings = fmt::format("|{}|{}|{}|{}|{}|{}", scene.objects[grid.receiver_object].name, grid.n, o.converged_eps, min_area,
-                                           o.bake.samples, setting_text(o.bake, solver_setting("lower-bound")));
+  std::string settings = fmt::format("|{}|{}|{}|{}", scene.objects[grid.receiver_object].name, grid.n, o.converged_eps, min_area);
+  // Every shared setting that changes the answer keys the cache; the thread count does not (same bits).
+  for (const std::string& shared : kSharedBakeSettings)
+    if (shared != "threads") settings += "|" + setting_text(o.bake, solver_setting(shared));
   const fs::path cached = cache_directory(o.cache) / cached_reference_name(tools.penumbra, o.scene, settings);
   *description = fmt::format("converged: CEB at Feps {:g}, minimum area {:.3g} (1e-7 of the total)", o.converged_eps, min_area);
   if (fs::exists(cached)) {
@@ -233,8 +235,12 @@ void Study::run(const fs::path& dir, StudyObserver& progress) const {
   }
   progress.update("study", static_cast<double>(total), static_cast<double>(total));
   write_study_csv(runs, dir / "study.csv");
+  std::vector<std::string> shared;
+  for (const std::string& name : kSharedBakeSettings)
+    if (name != "threads") shared.push_back("--" + name + " " + setting_text(o.bake, solver_setting(name)));
   const StudyContext context{o.scene, &scene, &grid, reference_description,
-                             static_cast<std::size_t>(std::count(penumbra.begin(), penumbra.end(), true)), machine_description()};
+                             static_cast<std::size_t>(std::count(penumbra.begin(), penumbra.end(), true)), machine_description(),
+                             fmt::format("{}", fmt::join(shared, " "))};
   write_report(context, runs, dir / "report.md");
   fs::remove_all(work);
   const fs::path plot_log = dir / "plot.log";

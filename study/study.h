@@ -15,6 +15,10 @@
 
 namespace penumbra {
 
+// The bake settings a study passes to every run (and its converged reference) alike: transport and
+// reconstruction let the seed's tables be re-run with the seed's midpoint and without the gather.
+inline const std::vector<std::string> kSharedBakeSettings{"samples", "lower-bound", "transport", "reconstruction", "threads"};
+
 struct StudySettings {
   std::string scene;
   std::vector<std::string> oracles{"ceb", "teb", "cebw", "tebw", "bf"};
@@ -24,7 +28,7 @@ struct StudySettings {
   int grid = 64;
   std::string reference = "auto";     // auto | exact | converged | a CSV file
   double converged_eps = 1e-5;
-  SolverSettings bake;                // samples, lower_bound and threads go to every bake; oracle, eps and T are the study's
+  SolverSettings bake;                // kSharedBakeSettings go to every bake; oracle, eps and T are the study's
   std::vector<int> cycles;            // empty: no Cycles runs
   std::string blender = "blender";
   std::string cache;                  // empty: cache_directory's default (study/reference_cache.h)

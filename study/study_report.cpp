@@ -71,6 +71,7 @@ void write_report(const StudyContext& c, const std::vector<StudyRun>& runs, cons
   out << fmt::format("- Scene: `{}`, {} patches; receiver `{}`, measured on a {}x{} grid ({} penumbra cells).\n", c.scene_path,
                      c.scene->patches.size(), c.scene->objects[c.grid->receiver_object].name, c.grid->n, c.grid->n, c.penumbra_cells);
   out << fmt::format("- Reference: {}.\n", c.reference);
+  if (!c.bake_settings.empty()) out << fmt::format("- Every bake: `{}`.\n", c.bake_settings);
   out << fmt::format("- Machine: {}. Times are wall seconds of each bake as its own process (`seconds_process`).\n", c.machine);
   out << "- Errors are relative to the reference's maximum: RMS over all cells, RMS over penumbra cells (0 < V < 1), maximum.\n\n";
   out << "![error against time](error_vs_time.png)\n\n![links against Feps](links_vs_eps.png)\n\n";

@@ -47,6 +47,7 @@ struct StudyContext {
   std::string reference;         // how the reference was made
   std::size_t penumbra_cells = 0;
   std::string machine;           // CPU model and cores
+  std::string bake_settings;     // the options every bake shared, as passed
 };
 
 void write_report(const StudyContext& context, const std::vector<StudyRun>& runs, const std::filesystem::path& file);

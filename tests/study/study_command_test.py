@@ -1,5 +1,7 @@
 """`penumbra study` end to end on M3: its exact reference against brute-force integration, its
-error figures recomputed from the grids it wrote, and the report and plots present."""
+error figures recomputed from the grids it wrote, and the report and plots present. On M2, the
+transport and reconstruction it is given reach every bake: the seed's midpoint is TEB's known bias
+above the exact form factor, the independent draw is not."""
 import csv
 import os
 import subprocess
@@ -12,6 +14,8 @@ import numpy as np
 CLI = os.environ["PENUMBRA_CLI"]
 SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 M3 = os.path.join(SOURCE, "examples", "m3", "m3.obj")
+M2 = os.path.join(SOURCE, "examples", "m2", "m2.obj")
+F_M2 = 0.200043776075  # exact, shared/reference-data.md; the floor's Kd is 0.5
 GRID = 16
 
 
@@ -110,6 +114,31 @@ class Study(unittest.TestCase):
             self.assertGreater(float(row["seconds_process"]), 0)
         ceb = {float(r["eps"]): float(r["rms"]) for r in self.rows() if r["oracle"] == "ceb"}
         self.assertLess(ceb[0.005], ceb[0.02])
+
+
+class SharedBakeSettings(unittest.TestCase):
+    def study_mean(self, transport):
+        """The M2 floor's grid mean from a TEB study with the given transport and the smooth
+        reconstruction (the gather would take the emitter's light exactly at each point), and the
+        exact reference's mean, both as form factors; and the report."""
+        with tempfile.TemporaryDirectory() as tmp:
+            out = os.path.join(tmp, "study")
+            subprocess.run([CLI, "study", M2, "-o", out, "--oracles", "teb", "--eps", "0.01", "--grid", str(GRID),
+                            "--transport", transport, "--reconstruction", "smooth", "--progress", "none"],
+                           check=True, timeout=300)
+            run = read_grid(os.path.join(out, "grids", "teb_T45_eps0.01.csv")).mean() / 0.5
+            reference = read_grid(os.path.join(out, "reference_grid.csv")).mean() / 0.5
+            with open(os.path.join(out, "report.md")) as f:
+                return run, reference, f.read()
+
+    def test_transport_reaches_every_bake(self):
+        midpoint, reference, report = self.study_mean("midpoint")
+        self.assertIn("--transport midpoint --reconstruction smooth", report)
+        self.assertAlmostEqual(reference / F_M2, 1, delta=2e-3)
+        self.assertGreater(midpoint / F_M2 - 1, 0.05)  # TEB's midpoint on touching squares (Table II)
+        independent, _, report = self.study_mean("independent")
+        self.assertIn("--transport independent", report)
+        self.assertAlmostEqual(independent / F_M2, 1, delta=0.01)
 
 
 if __name__ == "__main__":
