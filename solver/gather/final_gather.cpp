@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "solver/math/geometry.h"
+#include "solver/refinement/exposure.h"
 #include "solver/refinement/form_factor.h"
 #include "solver/refinement/sampling.h"
 
@@ -13,6 +15,9 @@ namespace {
 // How far, relative to the scene, a point may lie off its leaf's plane and still count as one of its
 // points: above single precision's rounding of mesh vertices, below the rays' lift off the surface (1e-5).
 constexpr double kOnSurface = 1e-6;
+// Rays that decide whether a point of a partly buried leaf is itself buried (at most: the first that
+// meets the front of a surface ends the test).
+constexpr int kBuriedTestRays = 8;
 
 // How far inside an element's outline a point lies (negative outside), in the element's plane.
 double inside_margin(const Element& e, const Vec3& normal, const Vec3& point) {
@@ -89,9 +94,11 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
     patch_leaf_begin.push_back(leaves.size());
     const Rgb rho = scene_.material_of(scene_.patches[p]).reflectance;
     const auto push = [&](const Element& e, Rgb from_above, auto& self) -> void {
-      const Rgb down = from_above + remainder[e.index];
+      const Rgb down = from_above + solved_.spread[e.index] * remainder[e.index];
       if (e.is_leaf()) {
-        leaves.push_back({p, e.corner_count, e.corners, e.area, solved_.leaf_scale[e.index] * rho * down});
+        // A leaf nothing can see receives nothing, as in the solve.
+        const double share = solved_.spread[e.index] > 0 ? solved_.leaf_scale[e.index] : 0.0;
+        leaves.push_back({p, e.corner_count, e.corners, e.area, share * rho * down});
         return;
       }
       for (const auto& child : e.children) self(*child, down, self);
@@ -162,6 +169,17 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
   const double distance = glm::length(towards_centre);
   const Vec3 point = distance > 0 ? point_on_outline + std::min(0.5 * distance, 1e-6 * scene_.size()) / distance * towards_centre
                                   : point_on_outline;
+  // A point of a partly buried leaf from which no ray meets the front of a surface (the floor under a
+  // box standing on it) receives nothing: the leaf's light belongs to its exposed part.
+  if (leaf.exposure < 1 && solved_.visibility) {
+    std::uint64_t bits[3];
+    std::memcpy(bits, &point, sizeof bits);
+    SampleRng rng(mix_seed(leaf.key, bits[0] ^ mix_seed(bits[1], bits[2])));
+    std::uint64_t cast = 0;
+    const bool exposed = point_is_exposed(point, p.normal, *solved_.visibility, kBuriedTestRays, rng, cast);
+    rays_.fetch_add(cast, std::memory_order_relaxed);
+    if (!exposed) return glm::max(m.emission, Rgb(0.0));
+  }
   // A shaft holds the rays from its receiver's own points only: a probe off the surface traces as ever.
   const bool on_leaf = inside_margin(leaf, p.normal, point) >= 0 &&
                        std::abs(glm::dot(point - leaf.corners[0], p.normal)) <= kOnSurface * scene_.size();

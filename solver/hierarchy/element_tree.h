@@ -43,6 +43,9 @@ struct Element {
   // it): visibility is discontinuous inside, where samples cannot see it. Computed once (refinement.cpp).
   std::once_flag crossed_once;
   bool crossed = false;
+  // Leaves only: the share of the leaf's points that see the front of some surface (or nothing), so
+  // that light can reach them and they can be seen: 0 under a box standing on it (refinement/exposure.h).
+  float exposure = 1;
 
  private:
   std::once_flag split_once_;

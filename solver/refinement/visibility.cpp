@@ -134,6 +134,7 @@ VisibilityOracle::VisibilityOracle(const Scene& scene)
   std::size_t t = 0;
   for (const Patch& p : scene.patches) {
     for (int i = 1; i + 1 < p.corner_count; ++i, ++t) {
+      triangle_normals_.push_back(p.normal);
       const Vec3 corners[3] = {p.corners[0], p.corners[i], p.corners[i + 1]};
       for (int j = 0; j < 3; ++j) {
         const Vec3 local = in_scene_frame(corners[j], centre_, size_);
@@ -175,6 +176,29 @@ void VisibilityOracle::trace(const Vec3* from, const Vec3* from_normals, const V
   ThreadWork::Counts& counts = work_->per_thread.local();
   counts.traced += Clock::now() - start;
   counts.rays += static_cast<std::uint64_t>(count);
+}
+
+bool VisibilityOracle::reaches_front_or_escapes(const Vec3& from, const Vec3& from_normal, const Vec3& direction) const {
+  const Clock::time_point start = Clock::now();
+  const Vec3 origin = in_scene_frame(from, centre_, size_) + kOffset * from_normal;
+  RTCRayHit hit{};
+  hit.ray.org_x = static_cast<float>(origin.x);
+  hit.ray.org_y = static_cast<float>(origin.y);
+  hit.ray.org_z = static_cast<float>(origin.z);
+  hit.ray.dir_x = static_cast<float>(direction.x);
+  hit.ray.dir_y = static_cast<float>(direction.y);
+  hit.ray.dir_z = static_cast<float>(direction.z);
+  hit.ray.tnear = 0;
+  hit.ray.tfar = std::numeric_limits<float>::infinity();
+  hit.ray.mask = 0xFFFFFFFFu;
+  hit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  rtcIntersect1(scene_, &context, &hit);
+  ThreadWork::Counts& counts = work_->per_thread.local();
+  counts.traced += Clock::now() - start;
+  ++counts.rays;
+  return hit.hit.geomID == RTC_INVALID_GEOMETRY_ID || glm::dot(triangle_normals_[hit.hit.primID], direction) < 0;
 }
 
 double VisibilityOracle::lift() const { return kOffset * size_; }

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "solver/scene/scene.h"
 
@@ -43,6 +44,9 @@ class VisibilityOracle {
   // The same with a normal per segment, for segments between unrelated surfaces (bench-rays --random).
   void visible(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
                int count, bool* visible) const;
+  // Whether the ray from `from` (lifted off its surface along from_normal) in `direction` first meets
+  // the front of a surface, or nothing: false where it meets a back face, the inside of a solid.
+  bool reaches_front_or_escapes(const Vec3& from, const Vec3& from_normal, const Vec3& direction) const;
   // What visible() has traced so far, over every thread; each call is timed (two clock reads per packet).
   VisibilityWork work() const;
   // How far end points are lifted off their surfaces, in scene units: what a shaft must hold.
@@ -66,6 +70,7 @@ class VisibilityOracle {
   // its bounds, unit size), so that a scene scaled by any factor rounds to the same floats.
   Vec3 centre_;
   double size_;
+  std::vector<Vec3> triangle_normals_;  // front normal of each triangle handed to Embree (its patch's)
   std::unique_ptr<ThreadWork> work_;
 };
 

@@ -14,8 +14,11 @@
 namespace penumbra {
 
 struct SolveResult {
-  std::vector<Rgb> radiosity;   // per element, by Element::index (inner elements: area-weighted mean)
+  std::vector<Rgb> radiosity;   // per element, by Element::index (inner elements: mean over the exposed part)
   std::vector<double> leaf_scale;  // per leaf, by Element::index: the correction of its form-factor sum
+  // Per element: its area over its exposed part's (Element::exposure), by which light it receives is
+  // concentrated on what it exposes; 0 where nothing is exposed.
+  std::vector<double> spread;
   int iterations = 0;
   // Stopping rule (shared/reference-data.md): |B - B*| <= |dB| g / (1 - g) for a contraction of factor
   // g, the largest reflectance x form-factor sum over the leaves; this bound relative to max B is what `tol` limits.

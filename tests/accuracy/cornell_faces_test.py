@@ -5,7 +5,11 @@ is all interreflection. The bounds are what the solver reaches today (the goal i
 by one of two biases it once had: the samples' own mean (--transport mean, biased low by the samples
 that accepted each link: floor 1.8%, worst 5.1%, mean 2.6%, empty box 2.8%), and form-factor sums
 capped at 1 in an open scene, which darkened every receiver that sees surfaces almost all round
-(mean 1.78%, empty box 1.19%)."""
+(mean 1.78%, empty box 1.19%). The mean is also broken without the exposure weighting (1.06%: the
+floor under the blocks and the ceiling behind the lamp, averaged into coarse elements, darken what
+sees them), and points there, which the reference holds at 0, must read 0."""
+import subprocess
+import tempfile
 import json
 import os
 import sys
@@ -18,7 +22,7 @@ SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 CLI = os.environ["PENUMBRA_CLI"]
 CASES = [
     # scene, reference, bound on the floor, on every face, on the mean over faces
-    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.038, 0.013),
+    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.038, 0.010),
     ("tests/data/scenes/cornell_empty.obj", "tests/data/reference/cornell_empty_faces.json", 0.0105, 0.0105, 0.0105),
 ]
 
@@ -45,14 +49,38 @@ def check(scene, reference_file, floor_bound, face_bound, mean_bound):
     return failures
 
 
+# Points no light reaches: the floor at the middle of each block's footprint, under the block, and
+# the ceiling above the lamp, which hangs 0.1 mm below it facing down (x, y, z, normal).
+BURIED_POINTS = [(186, 0, 169, 0, 1, 0), (368, 0, 351, 0, 1, 0), (278, 548.8, 279.5, 0, -1, 0)]
+
+
+def buried_points():
+    """Failures where a point no light reaches reads anything but 0."""
+    with tempfile.TemporaryDirectory() as work:
+        probes = os.path.join(work, "probes.csv")
+        np.savetxt(probes, np.array(BURIED_POINTS, float), delimiter=",", fmt="%.9g", header="x,y,z,nx,ny,nz", comments="")
+        subprocess.run([CLI, "bake", os.path.join(SOURCE, "examples/cornell/cornell.obj"), "-o", os.path.join(work, "out"),
+                        "--probe", probes, "--progress", "none"], check=True)
+        values = np.loadtxt(os.path.join(work, "out", "probe.csv"), delimiter=",", skiprows=1, ndmin=2)[:, 3:6]
+    failures = []
+    for point, value in zip(BURIED_POINTS, values):
+        print(f"buried point {point[:3]}: {value}")
+        if not np.all(value == 0):
+            failures.append(f"the point {point[:3]}, which no light reaches, reads {value}")
+    return failures
+
+
 def main():
     failed_cases = 0
+    for failure in buried_points():
+        print(failure)
+        failed_cases += 1
     for case in CASES:
         failures = check(*case)
         for failure in failures:
             print(failure)
         failed_cases += bool(failures)
-    print(f"{len(CASES) - failed_cases} passed, {failed_cases} failed")
+    print(f"{failed_cases} failed")
     return 1 if failed_cases else 0
 
 

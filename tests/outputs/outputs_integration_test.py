@@ -561,7 +561,8 @@ class LightmapTexels(unittest.TestCase):
 
     def test_no_cornell_texel_is_black(self):
         """Every lit surface of the box is lit in every channel, gutters included; black texels lie
-        only on the floor inside a block's footprint, which no light reaches (the blocks stand on it);
+        only on the floor inside a block's footprint, which no light reaches (the blocks stand on it),
+        and on the ceiling inside the light's, which sees only the lamp's back (it hangs 0.1 mm below);
         the light's texels hold at least its emission."""
         bake = cornell_bake()
         scene = geo.ObjScene(lightmapped_obj(bake.second))
@@ -570,6 +571,9 @@ class LightmapTexels(unittest.TestCase):
         footprints = [face.corners[:, [0, 2]] for face in original.faces
                       if face.object in ("short_block", "tall_block") and face.normal[1] > 0.9]
         self.assertEqual(len(footprints), 2)
+        lamp = [face.corners[:, [0, 2]] for face in original.faces if face.object == "light"]
+        self.assertEqual(len(lamp), 1)
+        buried = {"floor": footprints, "ceiling": lamp}
         self.assertEqual(set(scene.lightmaps), set(scene.objects))
         for obj, lightmap in scene.lightmaps.items():
             image = read_image(os.path.join(bake.second, lightmap))
@@ -581,10 +585,10 @@ class LightmapTexels(unittest.TestCase):
             for row, col in np.argwhere(np.any(image <= 0, axis=2)):
                 uv = np.array([(col + 0.5) / width, 1 - (row + 0.5) / height])
                 face = next((f for f in faces if inside_polygon(f.uvs, uv, 0.0)), None)
-                point = surface_point(face, uv)[[0, 2]] if face is not None and obj == "floor" else None
-                if point is None or not any(inside_polygon(fp, point, -margin) for fp in footprints):
+                point = surface_point(face, uv)[[0, 2]] if face is not None and obj in buried else None
+                if point is None or not any(inside_polygon(fp, point, -margin) for fp in buried[obj]):
                     unexplained.append((int(row), int(col)))
-            self.assertEqual(unexplained, [], f"{lightmap}: black texels outside the blocks' footprints")
+            self.assertEqual(unexplained, [], f"{lightmap}: black texels outside the blocks' and the lamp's footprints")
             if obj == "light":
                 self.assertTrue(np.all(image >= emission * (1 - 1e-6)), f"{lightmap}: below the emission {emission}")
 

@@ -1,6 +1,7 @@
 // Reflectance near one: closed unit cubes whose exact radiosity is known (shared/reference-data.md).
 // As rho -> 1 every error in the form factors' sum is amplified by rho/(1-rho) and the solve needs
 // many sweeps, so these are the scenes where energy gain or a slow stopping rule shows.
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,58 @@ TEST_P(ClosedFurnace, EveryLeafIsEmissionOverOneMinusReflectance) {
 INSTANTIATE_TEST_SUITE_P(NearOne, ClosedFurnace,
                          ::testing::Values(FurnaceCase{0.99, 687}, FurnaceCase{0.999, 6904}),
                          [](const auto& info) { return info.index == 0 ? std::string("rho0_99") : std::string("rho0_999"); });
+
+// The furnace cube with a box standing on its floor, every surface emitting 1 and reflecting 0.5. The
+// floor under the box sees only the box's inside: it receives nothing and has B = 1 exactly, and the
+// final gather reads 1 at points under the box. Every point any surface sees has B = 1/(1-0.5) = 2,
+// up to the form factors' sampling error (11% at the room's corners at these coarse settings; the
+// box's open bottom leaves the scene unclosed, so no rescale makes it exact). A floor leaf across the
+// box's outline reads its exposed part's radiosity (within 8%); without the exposure weighting it
+// reads the mean over its whole area, buried part included (22% low).
+TEST(FurnaceWithABoxOnItsFloor, TheFloorUnderTheBoxReceivesNothing) {
+  SceneBuilder b;
+  const int furnace = b.material("furnace", Rgb(0.5), Rgb(1.0));
+  b.horizontal_rectangle(0, 1, 0, 1, 1, false, furnace, b.object("top"));
+  b.horizontal_rectangle(0, 1, 0, 1, 0, true, furnace, b.object("floor"));
+  b.polygon({{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, furnace, b.object("side_x0"));
+  b.polygon({{1, 0, 1}, {1, 1, 1}, {1, 1, 0}, {1, 0, 0}}, furnace, b.object("side_x1"));
+  b.polygon({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, furnace, b.object("side_z0"));
+  b.polygon({{0, 1, 1}, {1, 1, 1}, {1, 0, 1}, {0, 0, 1}}, furnace, b.object("side_z1"));
+  const int box = b.object("box");  // [0.3, 0.7] x [0, 0.4] x [0.3, 0.7], faces outward, no bottom
+  b.horizontal_rectangle(0.3, 0.7, 0.3, 0.7, 0.4, true, furnace, box);
+  b.polygon({{0.3, 0, 0.3}, {0.3, 0, 0.7}, {0.3, 0.4, 0.7}, {0.3, 0.4, 0.3}}, furnace, box);
+  b.polygon({{0.7, 0, 0.3}, {0.7, 0.4, 0.3}, {0.7, 0.4, 0.7}, {0.7, 0, 0.7}}, furnace, box);
+  b.polygon({{0.3, 0, 0.3}, {0.3, 0.4, 0.3}, {0.7, 0.4, 0.3}, {0.7, 0, 0.3}}, furnace, box);
+  b.polygon({{0.3, 0, 0.7}, {0.7, 0, 0.7}, {0.7, 0.4, 0.7}, {0.3, 0.4, 0.7}}, furnace, box);
+  const Scene scene = b.finish();
+  const Solution s = solve_scene(scene, furnace_settings(2000));
+  expect_finite_and_non_negative(s);
+  const int floor = object_named(scene, "floor");
+  const auto under_box = [](const Vec3& p) { return p.x > 0.3 && p.x < 0.7 && p.z > 0.3 && p.z < 0.7; };
+  double buried_area = 0, worst_buried = 0, worst_exposed = 0, worst_straddling = 0;
+  for (const Leaf& leaf : s.leaves) {
+    if (scene.patches[leaf.patch].object == floor &&
+        std::all_of(leaf.corners.begin(), leaf.corners.begin() + leaf.corner_count, under_box)) {
+      buried_area += leaf.area;
+      worst_buried = std::max(worst_buried, std::abs(leaf.radiosity.r - 1));
+    } else {
+      worst_exposed = std::max(worst_exposed, std::abs(leaf.radiosity.r / 2 - 1));
+      if (scene.patches[leaf.patch].object == floor &&
+          std::any_of(leaf.corners.begin(), leaf.corners.begin() + leaf.corner_count, under_box))
+        worst_straddling = std::max(worst_straddling, std::abs(leaf.radiosity.r / 2 - 1));
+    }
+  }
+  EXPECT_GT(buried_area, 0.5 * 0.4 * 0.4) << "the floor under the box is not refined";
+  EXPECT_LT(worst_buried, 1e-9) << "a floor leaf under the box receives light";
+  EXPECT_LT(worst_exposed, 0.15);
+  EXPECT_LT(worst_straddling, 0.12) << "a floor leaf across the box's outline reads its whole area's mean";
+  int floor_patch = 0;
+  while (scene.patches[floor_patch].object != floor) ++floor_patch;
+  for (const Vec3& x : {Vec3(0.5, 0, 0.5), Vec3(0.31, 0, 0.5), Vec3(0.5, 0, 0.69)})
+    EXPECT_NEAR(s.radiosity_at(floor_patch, x).r, 1.0, 1e-9) << "under the box at " << x.x << ", " << x.z;
+  for (const Vec3& x : {Vec3(0.29, 0, 0.5), Vec3(0.1, 0, 0.9)})
+    EXPECT_NEAR(s.radiosity_at(floor_patch, x).r, 2.0, 0.2) << "beside the box at " << x.x << ", " << x.z;
+}
 
 // Only the top emits (E = 1), every face reflects 0.99. reference-data.md's values solve the six-patch
 // system (one radiosity per face, exact patch-to-patch form factors), not face means of the continuous
