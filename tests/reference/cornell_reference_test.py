@@ -2,7 +2,8 @@
 
 A fresh, smaller run of the path tracer with another seed must agree with every committed face mean
 and with a sample of the committed floor cells within 4 combined standard errors; the committed floor
-must agree with the exact direct light and with a third, independent path tracer.
+must agree with the exact direct light and with a third, independent path tracer. M4's committed
+floor grid is held to a fresh run the same way.
 """
 
 import csv
@@ -34,10 +35,10 @@ def committed_faces():
         return json.load(f)
 
 
-def committed_grid():
-    with open(DATA / "cornell_floor_grid.csv") as f:
+def committed_grid(name="cornell_floor_grid"):
+    with open(DATA / f"{name}.csv") as f:
         rows = list(csv.DictReader(f))
-    with open(DATA / "cornell_floor_grid.json") as f:
+    with open(DATA / f"{name}.json") as f:
         return rows, json.load(f)
 
 
@@ -94,14 +95,23 @@ class CornellReference(unittest.TestCase):
                                           THIRD_TRACER_RELATIVE_ERROR * THIRD_TRACER_FLOOR, "floor over pi")
 
     def test_a_fresh_run_reproduces_a_sample_of_floor_cells(self):
-        rows, definition = committed_grid()
-        grid = pt.receiver_grid(self.scene, definition["receiver"], definition["n"])
+        self.check_grid_sample(self.scene, "cornell_floor_grid", stride=61, paths=4000)
+
+    def test_a_fresh_run_reproduces_a_sample_of_m4_floor_cells(self):
+        m4 = pt.load_obj(str(SOURCE / "examples" / "m4" / "m4.obj"))
+        self.check_grid_sample(m4, "m4_floor_grid32", stride=67, paths=2000)
+
+    def check_grid_sample(self, scene, name, stride, paths):
+        """The committed grid is the study's grid of this scene, and every stride-th cell agrees with a
+        fresh run of `paths` paths (another seed) within the combined error."""
+        rows, definition = committed_grid(name)
+        grid = pt.receiver_grid(scene, definition["receiver"], definition["n"])
         for key in ("origin", "u_axis", "v_axis", "normal"):
-            self.assertTrue(np.allclose(grid[key], definition[key], rtol=0, atol=1e-9 * 559.2), key)
+            self.assertTrue(np.allclose(grid[key], definition[key], rtol=0, atol=1e-9 * scene.diagonal), key)
         self.assertEqual([(int(r["i"]), int(r["j"])) for r in rows], list(zip(grid["i"], grid["j"])))
-        cells = np.arange(0, len(rows), 61)
-        fresh = pt.point_radiosity(pt.PathTracer(self.scene), grid["points"][cells],
-                                   np.tile(grid["normal"], (len(cells), 1)), 4000, seed=1002)
+        cells = np.arange(0, len(rows), stride)
+        fresh = pt.point_radiosity(pt.PathTracer(scene), grid["points"][cells],
+                                   np.tile(grid["normal"], (len(cells), 1)), paths, seed=1002)
         for k, cell in enumerate(cells):
             row = rows[cell]
             self.assert_within_combined_error(fresh["B"][k], fresh["B_se"][k], [float(row[c]) for c in "rgb"],
