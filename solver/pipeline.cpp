@@ -16,7 +16,7 @@
 #include "solver/solve/radiosity_solve.h"
 #include "solver/refinement/refinement.h"
 #include "solver/refinement/oracle.h"
-#include "solver/refinement/exposure.h"
+#include "solver/refinement/uncovered.h"
 #include "solver/refinement/visibility.h"
 
 namespace penumbra {
@@ -79,7 +79,7 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
 
   auto start = Clock::now();
   out.links = refiner.refine_all(patch_brightness);
-  std::uint64_t exposure_rays = visibility ? measure_exposure(*out.hierarchy, *visibility) : 0;
+  std::uint64_t uncovered_rays = visibility ? measure_uncovered(*out.hierarchy, *visibility) : 0;
   stats.seconds.refine += seconds_since(start);
   start = Clock::now();
   const ClusterLinks cluster_links{clusters, &refiner.cluster_links()};
@@ -90,14 +90,14 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
   for (int round = 0; oracle.brightness_driven() && round < 3; ++round) {
     start = Clock::now();
     const bool split = refiner.refine_again(out.links, relative_brightness(out.solve.radiosity, brightest));
-    if (split && visibility) exposure_rays += measure_exposure(*out.hierarchy, *visibility);
+    if (split && visibility) uncovered_rays += measure_uncovered(*out.hierarchy, *visibility);
     stats.seconds.refine += seconds_since(start);
     if (!split) break;
     start = Clock::now();
     out.solve = solve_radiosity(*out.hierarchy, out.links, plan, settings, progress, cluster_links);
     stats.seconds.solve += seconds_since(start);
   }
-  out.rays = refiner.rays() + exposure_rays;
+  out.rays = refiner.rays() + uncovered_rays;
   out.elements = refiner.elements();
   out.weight_elements_traced = refiner.weight_elements_traced();
   out.weight_emitters_traced = refiner.weight_emitters_traced();

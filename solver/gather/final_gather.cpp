@@ -5,7 +5,7 @@
 #include <cstring>
 
 #include "solver/math/geometry.h"
-#include "solver/refinement/exposure.h"
+#include "solver/refinement/uncovered.h"
 #include "solver/refinement/form_factor.h"
 #include "solver/refinement/sampling.h"
 
@@ -170,15 +170,15 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
   const Vec3 point = distance > 0 ? point_on_outline + std::min(0.5 * distance, 1e-6 * scene_.size()) / distance * towards_centre
                                   : point_on_outline;
   // A point of a partly buried leaf from which no ray meets the front of a surface (the floor under a
-  // box standing on it) receives nothing: the leaf's light belongs to its exposed part.
-  if (leaf.exposure < 1 && solved_.visibility) {
+  // box standing on it) receives nothing: the leaf's light belongs to its uncovered part.
+  if (leaf.uncovered < 1 && solved_.visibility) {
     std::uint64_t bits[3];
     std::memcpy(bits, &point, sizeof bits);
     SampleRng rng(mix_seed(leaf.key, bits[0] ^ mix_seed(bits[1], bits[2])));
     std::uint64_t cast = 0;
-    const bool exposed = point_is_exposed(point, p.normal, *solved_.visibility, kBuriedTestRays, rng, cast);
+    const bool uncovered = point_is_uncovered(point, p.normal, *solved_.visibility, kBuriedTestRays, rng, cast);
     rays_.fetch_add(cast, std::memory_order_relaxed);
-    if (!exposed) return glm::max(m.emission, Rgb(0.0));
+    if (!uncovered) return glm::max(m.emission, Rgb(0.0));
   }
   // A shaft holds the rays from its receiver's own points only: a probe off the surface traces as ever.
   const bool on_leaf = inside_margin(leaf, p.normal, point) >= 0 &&

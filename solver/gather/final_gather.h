@@ -29,7 +29,7 @@ struct SolvedHierarchy {
   std::vector<Link> links;
   std::vector<Rgb> radiosity;        // per Element::index
   std::vector<double> leaf_scale;    // per Element::index (leaves only)
-  std::vector<double> spread;        // per Element::index: area over exposed area (SolveResult::spread)
+  std::vector<double> spread;        // per Element::index: area over uncovered area (SolveResult::spread)
   std::vector<Rgb> cluster_irradiance;  // per Element::index: what its cluster links bring (empty: none)
   std::unique_ptr<VisibilityOracle> visibility;  // null where the plan traces no rays
 };

@@ -44,8 +44,8 @@ struct Element {
   std::once_flag crossed_once;
   bool crossed = false;
   // Leaves only: the share of the leaf's points that see the front of some surface (or nothing), so
-  // that light can reach them and they can be seen: 0 under a box standing on it (refinement/exposure.h).
-  float exposure = 1;
+  // that light can reach them and they can be seen: 0 under a box standing on it (refinement/uncovered.h).
+  float uncovered = 1;
 
  private:
   std::once_flag split_once_;

@@ -21,11 +21,11 @@ struct FlatHierarchy {
   std::vector<std::size_t> incoming_begin;        // links into element e: [incoming_begin[e], ...[e+1])
   std::vector<Incoming> incoming;
   std::vector<double> leaf_scale;                 // per element: the correction of its form factor sum
-  // Per element: its area over the area of its exposed part (Element::exposure), 0 where none is
-  // exposed. A link's form factor is a mean over the whole element, of which only the exposed part
+  // Per element: its area over the area of its uncovered part (Element::uncovered), 0 where none is
+  // uncovered. A link's form factor is a mean over the whole element, of which only the uncovered part
   // receives: that part gets the light times this.
   std::vector<double> spread;
-  std::vector<double> exposed_area;               // per element: the exposed part's area
+  std::vector<double> uncovered_area;             // per element: the uncovered part's area
   std::vector<double> cluster_form_factors;       // per element: the sum of its cluster links' form factors
   double largest_gain = 0;                        // over leaves: reflectance x scaled form-factor sum
 };
@@ -75,16 +75,16 @@ FlatHierarchy flatten(const Hierarchy& hierarchy, const std::vector<Link>& links
     if (l.reverse_form_factor > 0) flat.incoming[fill[l.source->index]++] = {l.receiver->index, l.reverse_form_factor};
   }
   flat.leaf_scale.assign(flat.elements.size(), 1.0);
-  flat.exposed_area.assign(flat.elements.size(), 0.0);
+  flat.uncovered_area.assign(flat.elements.size(), 0.0);
   flat.spread.assign(flat.elements.size(), 0.0);
-  // Children follow their parent in the flat order, so a backward pass sums exposed areas upward.
+  // Children follow their parent in the flat order, so a backward pass sums uncovered areas upward.
   for (std::size_t k = flat.elements.size(); k-- > 0;) {
     const Element& e = *flat.elements[k];
-    if (e.is_leaf()) flat.exposed_area[k] = e.exposure * e.area;
-    if (e.parent) flat.exposed_area[e.parent->index] += flat.exposed_area[k];
+    if (e.is_leaf()) flat.uncovered_area[k] = e.uncovered * e.area;
+    if (e.parent) flat.uncovered_area[e.parent->index] += flat.uncovered_area[k];
   }
   for (std::size_t k = 0; k < flat.elements.size(); ++k)
-    if (flat.exposed_area[k] > 0) flat.spread[k] = flat.elements[k]->area / flat.exposed_area[k];
+    if (flat.uncovered_area[k] > 0) flat.spread[k] = flat.elements[k]->area / flat.uncovered_area[k];
   const Scene& scene = hierarchy.scene();
   flat.cluster_form_factors = clusters ? clusters->form_factor_sums() : std::vector<double>(flat.elements.size(), 0.0);
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
@@ -130,16 +130,16 @@ class GaussSeidelSweeper {
  private:
   // Pushes gathered light down to the leaves, where emission is added, and pulls area-weighted
   // means back up, so every element's radiosity is that of its leaves.
-  // Leaves and means are those of the exposed part: what receives light and what other surfaces see.
+  // Leaves and means are those of the uncovered part: what receives light and what other surfaces see.
   Rgb push_pull(const Element& e, const Rgb& from_above, const Rgb& emission, double& change) {
     const Rgb down = from_above + flat_.spread[e.index] * gathered_[e.index];
     Rgb result(0.0);
     if (e.is_leaf()) {
-      result = emission + (flat_.exposed_area[e.index] > 0 ? flat_.leaf_scale[e.index] * down : Rgb(0.0));
+      result = emission + (flat_.uncovered_area[e.index] > 0 ? flat_.leaf_scale[e.index] * down : Rgb(0.0));
       for (int c = 0; c < channels_; ++c) change = std::max(change, std::abs(result[c] - radiosity_[e.index][c]));
-    } else if (flat_.exposed_area[e.index] > 0) {
+    } else if (flat_.uncovered_area[e.index] > 0) {
       for (const auto& child : e.children)
-        result += (flat_.exposed_area[child->index] / flat_.exposed_area[e.index]) * push_pull(*child, down, emission, change);
+        result += (flat_.uncovered_area[child->index] / flat_.uncovered_area[e.index]) * push_pull(*child, down, emission, change);
     } else {
       for (const auto& child : e.children) result += (child->area / e.area) * push_pull(*child, down, emission, change);
     }

@@ -14,10 +14,10 @@
 namespace penumbra {
 
 struct SolveResult {
-  std::vector<Rgb> radiosity;   // per element, by Element::index (inner elements: mean over the exposed part)
+  std::vector<Rgb> radiosity;   // per element, by Element::index (inner elements: mean over the uncovered part)
   std::vector<double> leaf_scale;  // per leaf, by Element::index: the correction of its form-factor sum
-  // Per element: its area over its exposed part's (Element::exposure), by which light it receives is
-  // concentrated on what it exposes; 0 where nothing is exposed.
+  // Per element: its area over its uncovered part's (Element::uncovered), by which light it receives is
+  // concentrated on its uncovered part; 0 where nothing is uncovered.
   std::vector<double> spread;
   int iterations = 0;
   // Stopping rule (shared/reference-data.md): |B - B*| <= |dB| g / (1 - g) for a contraction of factor

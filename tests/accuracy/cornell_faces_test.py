@@ -5,7 +5,7 @@ is all interreflection. The bounds are what the solver reaches today (the goal i
 by one of two biases it once had: the samples' own mean (--transport mean, biased low by the samples
 that accepted each link: floor 1.8%, worst 5.1%, mean 2.6%, empty box 2.8%), and form-factor sums
 capped at 1 in an open scene, which darkened every receiver that sees surfaces almost all round
-(mean 1.78%, empty box 1.19%). The mean is also broken without the exposure weighting (1.06%: the
+(mean 1.78%, empty box 1.19%). The mean is also broken without the weighting by uncovered share (1.06%: the
 floor under the blocks and the ceiling behind the lamp, averaged into coarse elements, darken what
 sees them), and points there, which the reference holds at 0, must read 0."""
 import subprocess

@@ -69,7 +69,7 @@ INSTANTIATE_TEST_SUITE_P(NearOne, ClosedFurnace,
 // final gather reads 1 at points under the box. Every point any surface sees has B = 1/(1-0.5) = 2,
 // up to the form factors' sampling error (11% at the room's corners at these coarse settings; the
 // box's open bottom leaves the scene unclosed, so no rescale makes it exact). A floor leaf across the
-// box's outline reads its exposed part's radiosity (within 8%); without the exposure weighting it
+// box's outline reads its uncovered part's radiosity (within 8%); without the weighting by uncovered share it
 // reads the mean over its whole area, buried part included (22% low).
 TEST(FurnaceWithABoxOnItsFloor, TheFloorUnderTheBoxReceivesNothing) {
   SceneBuilder b;
@@ -91,14 +91,14 @@ TEST(FurnaceWithABoxOnItsFloor, TheFloorUnderTheBoxReceivesNothing) {
   expect_finite_and_non_negative(s);
   const int floor = object_named(scene, "floor");
   const auto under_box = [](const Vec3& p) { return p.x > 0.3 && p.x < 0.7 && p.z > 0.3 && p.z < 0.7; };
-  double buried_area = 0, worst_buried = 0, worst_exposed = 0, worst_straddling = 0;
+  double buried_area = 0, worst_buried = 0, worst_uncovered = 0, worst_straddling = 0;
   for (const Leaf& leaf : s.leaves) {
     if (scene.patches[leaf.patch].object == floor &&
         std::all_of(leaf.corners.begin(), leaf.corners.begin() + leaf.corner_count, under_box)) {
       buried_area += leaf.area;
       worst_buried = std::max(worst_buried, std::abs(leaf.radiosity.r - 1));
     } else {
-      worst_exposed = std::max(worst_exposed, std::abs(leaf.radiosity.r / 2 - 1));
+      worst_uncovered = std::max(worst_uncovered, std::abs(leaf.radiosity.r / 2 - 1));
       if (scene.patches[leaf.patch].object == floor &&
           std::any_of(leaf.corners.begin(), leaf.corners.begin() + leaf.corner_count, under_box))
         worst_straddling = std::max(worst_straddling, std::abs(leaf.radiosity.r / 2 - 1));
@@ -106,7 +106,7 @@ TEST(FurnaceWithABoxOnItsFloor, TheFloorUnderTheBoxReceivesNothing) {
   }
   EXPECT_GT(buried_area, 0.5 * 0.4 * 0.4) << "the floor under the box is not refined";
   EXPECT_LT(worst_buried, 1e-9) << "a floor leaf under the box receives light";
-  EXPECT_LT(worst_exposed, 0.15);
+  EXPECT_LT(worst_uncovered, 0.15);
   EXPECT_LT(worst_straddling, 0.12) << "a floor leaf across the box's outline reads its whole area's mean";
   int floor_patch = 0;
   while (scene.patches[floor_patch].object != floor) ++floor_patch;

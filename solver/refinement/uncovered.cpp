@@ -1,4 +1,4 @@
-#include "solver/refinement/exposure.h"
+#include "solver/refinement/uncovered.h"
 
 #include <tbb/parallel_for.h>
 
@@ -19,7 +19,7 @@ void tangents(const Vec3& n, Vec3& t1, Vec3& t2) {
 
 // Rays cast until one meets the front of a surface or leaves the scene: positive if one did, else
 // minus the rays cast.
-int rays_until_exposed(const Vec3& x, const Vec3& n, const VisibilityOracle& visibility, int rays, SampleRng& rng) {
+int rays_until_uncovered(const Vec3& x, const Vec3& n, const VisibilityOracle& visibility, int rays, SampleRng& rng) {
   Vec3 t1, t2;
   tangents(n, t1, t2);
   int cast = 0;
@@ -32,30 +32,30 @@ int rays_until_exposed(const Vec3& x, const Vec3& n, const VisibilityOracle& vis
   return -cast;
 }
 
-// The leaf's exposure; adds the rays cast to rays.
-float leaf_exposure(const Element& leaf, const Vec3& normal, const VisibilityOracle& visibility, std::uint64_t& rays) {
+// The leaf's uncovered share; adds the rays cast to rays.
+float leaf_uncovered_share(const Element& leaf, const Vec3& normal, const VisibilityOracle& visibility, std::uint64_t& rays) {
   SampleRng rng(mix_seed(leaf.key ^ 0x5EE5u, static_cast<std::uint64_t>(leaf.patch)));
-  int exposed = 0;
+  int uncovered = 0;
   for (int a = 0; a < kPointsPerSide; ++a)
     for (int b = 0; b < kPointsPerSide; ++b) {
-      const int cast = rays_until_exposed(leaf.point((a + 0.5) / kPointsPerSide, (b + 0.5) / kPointsPerSide), normal,
+      const int cast = rays_until_uncovered(leaf.point((a + 0.5) / kPointsPerSide, (b + 0.5) / kPointsPerSide), normal,
                                           visibility, kRaysPerPoint, rng);
-      exposed += cast > 0;
+      uncovered += cast > 0;
       rays += static_cast<std::uint64_t>(std::abs(cast));
     }
-  return static_cast<float>(exposed) / (kPointsPerSide * kPointsPerSide);
+  return static_cast<float>(uncovered) / (kPointsPerSide * kPointsPerSide);
 }
 
 }  // namespace
 
-bool point_is_exposed(const Vec3& x, const Vec3& n, const VisibilityOracle& visibility, int rays, SampleRng& rng,
-                      std::uint64_t& cast) {
-  const int result = rays_until_exposed(x, n, visibility, rays, rng);
+bool point_is_uncovered(const Vec3& x, const Vec3& n, const VisibilityOracle& visibility, int rays, SampleRng& rng,
+                        std::uint64_t& cast) {
+  const int result = rays_until_uncovered(x, n, visibility, rays, rng);
   cast += static_cast<std::uint64_t>(std::abs(result));
   return result > 0;
 }
 
-std::uint64_t measure_exposure(Hierarchy& hierarchy, const VisibilityOracle& visibility) {
+std::uint64_t measure_uncovered(Hierarchy& hierarchy, const VisibilityOracle& visibility) {
   std::vector<Element*> leaves;
   for (int p = 0; p < hierarchy.patch_count(); ++p)
     for_each_element(hierarchy.root(p), [&](Element& e) {
@@ -66,7 +66,7 @@ std::uint64_t measure_exposure(Hierarchy& hierarchy, const VisibilityOracle& vis
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaves.size(), 64), [&](const auto& range) {
     enable_flush_to_zero();
     for (std::size_t i = range.begin(); i != range.end(); ++i)
-      leaves[i]->exposure = leaf_exposure(*leaves[i], scene.patches[leaves[i]->patch].normal, visibility, rays[i]);
+      leaves[i]->uncovered = leaf_uncovered_share(*leaves[i], scene.patches[leaves[i]->patch].normal, visibility, rays[i]);
   });
   std::uint64_t total = 0;
   for (std::uint64_t r : rays) total += r;
