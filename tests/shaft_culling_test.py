@@ -4,14 +4,16 @@ ray, the Cornell box culled against the brute force (--shaft-culling off), and t
 import json
 import os
 import re
-import subprocess
+import sys
 import tempfile
 import unittest
 
 import numpy as np
 
-CLI = os.environ["PENUMBRA_CLI"]
 SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
+sys.path.insert(0, os.path.join(SOURCE, "tests", "outputs"))
+import bake_geometry  # noqa: E402
+from bake_geometry import example  # noqa: E402
 # Coarser than the default Feps so that both Cornell bakes take seconds; culling does not depend on it.
 CORNELL_EPS = "0.1"
 # Culled and brute-force bakes trace the same rays wherever a shaft may hold a patch, and every ray in an
@@ -20,17 +22,11 @@ CORNELL_EPS = "0.1"
 RELATIVE_TOLERANCE = 1e-4
 
 
-def example(name):
-    return os.path.join(SOURCE, "examples", name, name + ".obj")
-
-
 def bake(scene, outdir, *args):
-    r = subprocess.run([CLI, "bake", scene, "-o", outdir, "--progress", "plain", *args],
-                       capture_output=True, text=True, timeout=900)
-    if r.returncode != 0:
-        raise AssertionError(f"bake {scene} {args} exited {r.returncode}: {r.stderr}")
+    """stats.json and the printed lines of a bake that must succeed."""
+    stderr = bake_geometry.bake(scene, outdir, *args, timeout=900)
     with open(os.path.join(outdir, "stats.json")) as f:
-        return json.load(f), r.stderr
+        return json.load(f), stderr
 
 
 def vertices(ply_path):

@@ -15,12 +15,13 @@ def example(name):
     return os.path.join(SOURCE, "examples", name, name + ".obj")
 
 
-def bake(scene, out, *options):
-    """Runs penumbra bake and fails with its stderr when it does not succeed."""
+def bake(scene, out, *options, timeout=600):
+    """Runs penumbra bake, fails with its stderr when it does not succeed, and returns its stderr."""
     result = subprocess.run([CLI, "bake", scene, "-o", out, "--progress", "plain", *options],
-                            capture_output=True, text=True, timeout=600)
+                            capture_output=True, text=True, timeout=timeout)
     if result.returncode != 0:
         raise AssertionError(f"penumbra bake {scene} failed ({result.returncode}): {result.stderr}")
+    return result.stderr
 
 
 class ObjFace:

@@ -13,8 +13,7 @@ namespace penumbra::stability {
 namespace {
 
 // The unit cube [0,1]^3 with every face facing inward, each face its own object: top, bottom, sides.
-Scene unit_cube(double reflectance, double top_emission, double other_emission) {
-  SceneBuilder b;
+void add_unit_cube(SceneBuilder& b, double reflectance, double top_emission, double other_emission) {
   const int top_material = b.material("top", Rgb(reflectance), Rgb(top_emission));
   const int other_material = b.material("other", Rgb(reflectance), Rgb(other_emission));
   b.horizontal_rectangle(0, 1, 0, 1, 1, false, top_material, b.object("top"));
@@ -23,6 +22,11 @@ Scene unit_cube(double reflectance, double top_emission, double other_emission) 
   b.polygon({{1, 0, 1}, {1, 1, 1}, {1, 1, 0}, {1, 0, 0}}, other_material, b.object("side_x1"));
   b.polygon({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, other_material, b.object("side_z0"));
   b.polygon({{0, 1, 1}, {1, 1, 1}, {1, 0, 1}, {0, 0, 1}}, other_material, b.object("side_z1"));
+}
+
+Scene unit_cube(double reflectance, double top_emission, double other_emission) {
+  SceneBuilder b;
+  add_unit_cube(b, reflectance, top_emission, other_emission);
   return b.finish();
 }
 
@@ -73,13 +77,8 @@ INSTANTIATE_TEST_SUITE_P(NearOne, ClosedFurnace,
 // reads the mean over its whole area, buried part included (22% low).
 TEST(FurnaceWithABoxOnItsFloor, TheFloorUnderTheBoxReceivesNothing) {
   SceneBuilder b;
+  add_unit_cube(b, 0.5, 1, 1);
   const int furnace = b.material("furnace", Rgb(0.5), Rgb(1.0));
-  b.horizontal_rectangle(0, 1, 0, 1, 1, false, furnace, b.object("top"));
-  b.horizontal_rectangle(0, 1, 0, 1, 0, true, furnace, b.object("floor"));
-  b.polygon({{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, furnace, b.object("side_x0"));
-  b.polygon({{1, 0, 1}, {1, 1, 1}, {1, 1, 0}, {1, 0, 0}}, furnace, b.object("side_x1"));
-  b.polygon({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, furnace, b.object("side_z0"));
-  b.polygon({{0, 1, 1}, {1, 1, 1}, {1, 0, 1}, {0, 0, 1}}, furnace, b.object("side_z1"));
   const int box = b.object("box");  // [0.3, 0.7] x [0, 0.4] x [0.3, 0.7], faces outward, no bottom
   b.horizontal_rectangle(0.3, 0.7, 0.3, 0.7, 0.4, true, furnace, box);
   b.polygon({{0.3, 0, 0.3}, {0.3, 0, 0.7}, {0.3, 0.4, 0.7}, {0.3, 0.4, 0.3}}, furnace, box);
@@ -89,7 +88,7 @@ TEST(FurnaceWithABoxOnItsFloor, TheFloorUnderTheBoxReceivesNothing) {
   const Scene scene = b.finish();
   const Solution s = solve_scene(scene, furnace_settings(2000));
   expect_finite_and_non_negative(s);
-  const int floor = object_named(scene, "floor");
+  const int floor = object_named(scene, "bottom");
   const auto under_box = [](const Vec3& p) { return p.x > 0.3 && p.x < 0.7 && p.z > 0.3 && p.z < 0.7; };
   double buried_area = 0, worst_buried = 0, worst_uncovered = 0, worst_straddling = 0;
   for (const Leaf& leaf : s.leaves) {
