@@ -16,7 +16,7 @@ def main():
     with open(os.path.join(HERE, "scale.csv")) as f:
         rows = list(csv.DictReader(f))
     fig, ax = plt.subplots(figsize=(6.5, 4.8))
-    for series, colour in zip(sorted({r["series"] for r in rows}, reverse=True), ("tab:blue", "tab:orange", "tab:green")):
+    for series, colour in zip(sorted({r["series"] for r in rows}, reverse=True), ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")):
         finished = [r for r in rows if r["series"] == series and r["exit_code"] == "0"]
         stopped = [r for r in rows if r["series"] == series and r["exit_code"] != "0"]
         t = np.array([float(r["triangles"]) for r in finished])
@@ -38,10 +38,10 @@ def main():
                             fontsize=8)
     ax.axhline(60, color="green", linewidth=0.8, linestyle=":", label="goal for 100k: 60 s")
     ax.set_xlabel("triangles")
-    ax.set_ylabel("bake wall time, s (2 shared cores)")
+    ax.set_ylabel("bake wall time, s (2 cores)")
     ax.set_title("Penumbra on generated halls")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     fig.savefig(os.path.join(HERE, "time_vs_triangles.png"), dpi=110)
 
