@@ -68,12 +68,14 @@ nlohmann::json stats_json(const Solution& solution, const EffectPlan& plan, cons
       {"peak_memory_mib", s.peak_memory_mib},
       // The plan's decisions, then counted per link: links whose rays decide their visibility and links seen
       // whole without rays; elements that cast the penumbra weight's rays, the emitters they cast them
-      // toward and the patches found in those emitters' shafts.
+      // toward and the patches found in those emitters' shafts; patches with parts only solids' insides
+      // can see, and those parts' area.
       {"effects", {{"visibility", plan.trace_visibility}, {"penumbra_weight", plan.weight_penumbrae},
                    {"channels", plan.channels}, {"notes", plan.notes},
                    {"links_traced", s.links_traced}, {"links_unoccluded", s.links_unoccluded},
                    {"weight_elements_traced", s.weight_elements_traced},
-                   {"weight_emitters_traced", s.weight_emitters_traced}, {"weight_occluders", s.weight_occluders}}},
+                   {"weight_emitters_traced", s.weight_emitters_traced}, {"weight_occluders", s.weight_occluders},
+                   {"covered_patches", s.covered_patches}, {"covered_area", s.covered_area}}},
       {"warnings", s.warnings},
       {"objects", objects},
   };

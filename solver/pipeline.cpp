@@ -135,10 +135,17 @@ std::string effects_per_link_note(const SolveStats& stats, const EffectPlan& pla
                          ? fmt::format("visibility: {} of {} need rays (the rest have empty shafts)", grouped(stats.links_traced), counted(stats.links, "link"))
                          : fmt::format("visibility: all {} need rays (--shaft-culling off)", counted(stats.links, "link"));
   note += cluster_links;
-  if (!plan.weight_penumbrae) return note;
-  note += fmt::format("; weighting: {}", counted(stats.weight_emitters_traced, "emitter"));
-  if (settings.shaft_culling == ShaftCulling::on) note += fmt::format(", {}", counted(stats.weight_occluders, "occluder"));
-  return note + fmt::format(" (rays from {})", counted(stats.weight_elements_traced, "element"));
+  if (plan.weight_penumbrae) {
+    note += fmt::format("; weighting: {}", counted(stats.weight_emitters_traced, "emitter"));
+    if (settings.shaft_culling == ShaftCulling::on) note += fmt::format(", {}", counted(stats.weight_occluders, "occluder"));
+    note += fmt::format(" (rays from {})", counted(stats.weight_elements_traced, "element"));
+  }
+  if (stats.covered_patches > 0)
+    note += fmt::format("; covered: {:.1f}% of the surface ({}) faces only the inside of solids",
+                        100 * stats.covered_area / stats.surface_area,
+                        stats.covered_patches == 1 ? std::string("part of 1 patch")
+                                                   : fmt::format("parts of {} patches", grouped(stats.covered_patches)));
+  return note;
 }
 
 void resolve_memory_budget(SolverSettings& settings) {
@@ -221,13 +228,18 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
   const Hierarchy& hierarchy = *refined.hierarchy;
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
     solution.patch_leaf_begin.push_back(solution.leaves.size());
+    double covered = 0;
     for_each_element(hierarchy.root(p), [&](const Element& e) {
       if (!e.is_leaf()) return;
+      covered += (1.0 - e.uncovered) * e.area;
       const Rgb& b = refined.solve.radiosity[e.index];
       if (!std::isfinite(b.r) || !std::isfinite(b.g) || !std::isfinite(b.b) || b.r < 0 || b.g < 0 || b.b < 0)
         throw NumericalError(fmt::format("patch {} (line {}): radiosity is not finite and non-negative", p, scene.patches[p].line));
       solution.leaves.push_back({p, e.corner_count, e.corners, e.area, b});
     });
+    stats.covered_patches += covered > 0;
+    stats.covered_area += covered;
+    stats.surface_area += scene.patches[p].area;
   }
   solution.patch_leaf_begin.push_back(solution.leaves.size());
   stats.leaves = solution.leaves.size();

@@ -41,6 +41,10 @@ struct SolveStats {
   // The penumbra weight: elements that cast its rays, the emitters they cast them toward, and the
   // patches found in those emitters' shafts (0 where shaft culling is off).
   std::size_t weight_elements_traced = 0, weight_emitters_traced = 0, weight_occluders = 0;
+  // Patches part of which sees only the inside of a solid (Element::uncovered: a floor under a box),
+  // and the area of those parts, in scene units squared; beside the scene's whole surface.
+  std::size_t covered_patches = 0;
+  double covered_area = 0, surface_area = 0;
   int iterations = 0;
   double residual = 0;          // bound on the relative error left by stopping: |dB|*rho/(1-rho)/|B|
   PhaseSeconds seconds;

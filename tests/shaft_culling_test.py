@@ -44,6 +44,20 @@ def grouped(n):
     return f"{n:,}"
 
 
+def polygon_area(corners):
+    return 0.5 * np.linalg.norm(sum(np.cross(corners[i], corners[(i + 1) % len(corners)]) for i in range(len(corners))))
+
+
+def covered_note(stats):
+    """The effects line's last part, from stats.json: what only the inside of solids can see."""
+    e = stats["effects"]
+    if e["covered_patches"] == 0:
+        return ""
+    parts = "part of 1 patch" if e["covered_patches"] == 1 else f"parts of {grouped(e['covered_patches'])} patches"
+    total = sum(o["area"] for o in stats["objects"])
+    return f"; covered: {100 * e['covered_area'] / total:.1f}% of the surface ({parts}) faces only the inside of solids"
+
+
 def effects_line(stderr):
     # The plan's own note starts alike ("visibility: traced (...)"); the per-link line counts links.
     lines = [line for line in stderr.splitlines() if line.startswith("visibility: ") and " link" in line]
@@ -105,14 +119,28 @@ class ShaftCulling(unittest.TestCase):
         self.assertEqual(off["effects"]["weight_occluders"], 0)
         # The printed line says the same as stats.json.
         e = on["effects"]
+        covered = covered_note(on)
         self.assertEqual(effects_line(on_err),
                          f"visibility: {grouped(e['links_traced'])} of {grouped(on['links'])} links need rays (the rest have "
                          f"empty shafts); weighting: 1 emitter, {grouped(e['weight_occluders'])} occluder"
-                         f"{'' if e['weight_occluders'] == 1 else 's'} (rays from {grouped(e['weight_elements_traced'])} elements)")
+                         f"{'' if e['weight_occluders'] == 1 else 's'} (rays from {grouped(e['weight_elements_traced'])} elements)"
+                         + covered)
         e = off["effects"]
         self.assertEqual(effects_line(off_err),
                          f"visibility: all {grouped(off['links'])} links need rays (--shaft-culling off); weighting: 1 emitter "
-                         f"(rays from {grouped(e['weight_elements_traced'])} elements)")
+                         f"(rays from {grouped(e['weight_elements_traced'])} elements)" + covered_note(off))
+
+    def test_cornell_reports_what_its_blocks_and_lamp_cover(self):
+        """The floor under the two blocks and the ceiling behind the lamp, against their areas from the OBJ's
+        corners; within the leaves' resolution at this coarse Feps (3 x 3 points a leaf)."""
+        scene = bake_geometry.ObjScene(example("cornell"))
+        covering = [f for f in scene.faces if f.object in ("short_block", "tall_block", "light") and abs(f.normal[1]) > 0.99]
+        self.assertEqual(len(covering), 3)
+        expected = sum(polygon_area(f.corners) for f in covering)
+        with tempfile.TemporaryDirectory() as d:
+            stats, _ = bake(example("cornell"), os.path.join(d, "cb"), "--eps", CORNELL_EPS)
+        self.assertEqual(stats["effects"]["covered_patches"], 2)  # the floor and the ceiling
+        self.assertAlmostEqual(stats["effects"]["covered_area"] / expected, 1, delta=0.04)
 
     def test_culled_bakes_are_the_same_bits_for_any_thread_count(self):
         with tempfile.TemporaryDirectory() as d:
