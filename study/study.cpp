@@ -24,6 +24,15 @@ namespace {
 
 constexpr const char* kScripts[] = {"cycles_bake.py", "plot_study.py"};
 
+// The shared settings that change a bake's answer, as options ("--transport independent"): the thread
+// count does not (same bits), so it neither keys the reference cache nor needs naming in the report.
+std::vector<std::string> answer_settings(const SolverSettings& bake) {
+  std::vector<std::string> out;
+  for (const std::string& name : kSharedBakeSettings)
+    if (name != "threads") out.push_back("--" + name + " " + setting_text(bake, solver_setting(name)));
+  return out;
+}
+
 void validate_study_settings(const StudySettings& o) {
   for (const std::string& name : o.oracles) make_refinement_oracle(name);
   for (double e : o.eps)
@@ -95,10 +104,8 @@ std::vector<Rgb> converged_reference(const StudySettings& o, const StudyTools& t
   double total_area = 0;
   for (const Patch& p : scene.patches) total_area += p.area;
   const double min_area = 1e-7 * total_area;
-  std::string settings = fmt::format("|{}|{}|{}|{}", scene.objects[grid.receiver_object].name, grid.n, o.converged_eps, min_area);
-  // Every shared setting that changes the answer keys the cache; the thread count does not (same bits).
-  for (const std::string& shared : kSharedBakeSettings)
-    if (shared != "threads") settings += "|" + setting_text(o.bake, solver_setting(shared));
+  const std::string settings = fmt::format("|{}|{}|{}|{}|{}", scene.objects[grid.receiver_object].name, grid.n, o.converged_eps,
+                                           min_area, fmt::join(answer_settings(o.bake), "|"));
   const fs::path cached = cache_directory(o.cache) / cached_reference_name(tools.penumbra, o.scene, settings);
   *description = fmt::format("converged: CEB at Feps {:g}, minimum area {:.3g} (1e-7 of the total)", o.converged_eps, min_area);
   if (fs::exists(cached)) {
@@ -235,12 +242,9 @@ void Study::run(const fs::path& dir, StudyObserver& progress) const {
   }
   progress.update("study", static_cast<double>(total), static_cast<double>(total));
   write_study_csv(runs, dir / "study.csv");
-  std::vector<std::string> shared;
-  for (const std::string& name : kSharedBakeSettings)
-    if (name != "threads") shared.push_back("--" + name + " " + setting_text(o.bake, solver_setting(name)));
   const StudyContext context{o.scene, &scene, &grid, reference_description,
                              static_cast<std::size_t>(std::count(penumbra.begin(), penumbra.end(), true)), machine_description(),
-                             fmt::format("{}", fmt::join(shared, " "))};
+                             fmt::format("{}", fmt::join(answer_settings(o.bake), " "))};
   write_report(context, runs, dir / "report.md");
   fs::remove_all(work);
   const fs::path plot_log = dir / "plot.log";

@@ -17,32 +17,14 @@ void tangents(const Vec3& n, Vec3& t1, Vec3& t2) {
   t2 = glm::cross(n, t1);
 }
 
-// Rays cast until one meets the front of a surface or leaves the scene: positive if one did, else
-// minus the rays cast.
-int rays_until_uncovered(const Vec3& x, const Vec3& n, const VisibilityOracle& visibility, int rays, SampleRng& rng) {
-  Vec3 t1, t2;
-  tangents(n, t1, t2);
-  int cast = 0;
-  for (const auto& [u, v] : stratified_unit_square(rays, rng)) {
-    const double radius = std::sqrt(v), phi = 2 * M_PI * u;
-    const Vec3 d = radius * std::cos(phi) * t1 + radius * std::sin(phi) * t2 + std::sqrt(std::max(0.0, 1 - v)) * n;
-    ++cast;
-    if (visibility.reaches_front_or_escapes(x, n, d)) return cast;
-  }
-  return -cast;
-}
-
 // The leaf's uncovered share; adds the rays cast to rays.
 float leaf_uncovered_share(const Element& leaf, const Vec3& normal, const VisibilityOracle& visibility, std::uint64_t& rays) {
   SampleRng rng(mix_seed(leaf.key ^ 0x5EE5u, static_cast<std::uint64_t>(leaf.patch)));
   int uncovered = 0;
   for (int a = 0; a < kPointsPerSide; ++a)
-    for (int b = 0; b < kPointsPerSide; ++b) {
-      const int cast = rays_until_uncovered(leaf.point((a + 0.5) / kPointsPerSide, (b + 0.5) / kPointsPerSide), normal,
-                                          visibility, kRaysPerPoint, rng);
-      uncovered += cast > 0;
-      rays += static_cast<std::uint64_t>(std::abs(cast));
-    }
+    for (int b = 0; b < kPointsPerSide; ++b)
+      uncovered += point_is_uncovered(leaf.point((a + 0.5) / kPointsPerSide, (b + 0.5) / kPointsPerSide), normal,
+                                      visibility, kRaysPerPoint, rng, rays);
   return static_cast<float>(uncovered) / (kPointsPerSide * kPointsPerSide);
 }
 
@@ -50,9 +32,15 @@ float leaf_uncovered_share(const Element& leaf, const Vec3& normal, const Visibi
 
 bool point_is_uncovered(const Vec3& x, const Vec3& n, const VisibilityOracle& visibility, int rays, SampleRng& rng,
                         std::uint64_t& cast) {
-  const int result = rays_until_uncovered(x, n, visibility, rays, rng);
-  cast += static_cast<std::uint64_t>(std::abs(result));
-  return result > 0;
+  Vec3 t1, t2;
+  tangents(n, t1, t2);
+  for (const auto& [u, v] : stratified_unit_square(rays, rng)) {
+    const double radius = std::sqrt(v), phi = 2 * M_PI * u;
+    const Vec3 d = radius * std::cos(phi) * t1 + radius * std::sin(phi) * t2 + std::sqrt(std::max(0.0, 1 - v)) * n;
+    ++cast;
+    if (visibility.reaches_front_or_escapes(x, n, d)) return true;
+  }
+  return false;
 }
 
 std::uint64_t measure_uncovered(Hierarchy& hierarchy, const VisibilityOracle& visibility) {
