@@ -119,14 +119,14 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "accepted the link (default); mean = those samples' kernel mean <k>·Aj; midpoint = TEB's middle value "
        "(k_max+k_min)/2·Aj for teb/tebw, as in the seed's tables"},
       {"reconstruction", &S::reconstruction,
-       "values at output points: gather = final gather at each texel, vertex and probe of the direct light from every "
-       "emitter and of the links whose light may vary over their receiver (default); smooth = linear interpolation "
-       "of the leaves over the crack-free mesh"},
+       "values at output points: gather = final gather at each texel, vertex and probe of every link's light, with "
+       "shadow rays toward every emitter and along the links whose light may vary over their receiver (default); "
+       "smooth = linear interpolation of the leaves over the crack-free mesh"},
       {"gather-eps", &S::gather_eps,
-       "gather a link at the point where its light may vary over the receiver by more than this fraction of the "
-       "largest reflected radiosity (emission excluded)"},
+       "trace a link's shadow rays at the point where its light may vary over the receiver by more than this "
+       "fraction of the largest reflected radiosity (emission excluded); elsewhere its samples' visible fraction stands"},
       {"gather-rays", &S::gather_rays,
-       "shadow rays from each point toward each emitter, and toward each source patch of a gathered link its samples "
+       "shadow rays from each point toward each emitter, and toward each source of a traced link its samples "
        "saw partly blocked; where they disagree, four times as many"},
       {"clusters", &S::clusters,
        "on: refinement starts from a hierarchy of clusters over the patches, and groups of surfaces far enough apart "

@@ -15,6 +15,9 @@ namespace {
 // How far, relative to the scene, a point may lie off its leaf's plane and still count as one of its
 // points: above single precision's rounding of mesh vertices, below the rays' lift off the surface (1e-5).
 constexpr double kOnSurface = 1e-6;
+// A source farther than this many times its radius is a point source to the gather: Lambert's exact
+// formula differs from the differential one by about (radius / distance)^2, here 0.16%.
+constexpr double kFarSourceRadii = 25;
 // Rays that decide whether a point of a partly buried leaf is itself buried (at most: the first that
 // meets the front of a surface ends the test).
 constexpr int kBuriedTestRays = 8;
@@ -56,34 +59,43 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
     return rho * max_channel(solved_.radiosity[source.index]) * variation > threshold;
   };
 
-  // Per element, what its links carry: gathered links listed, the others summed into the remainder.
+  // Per element, every link that carries light to it, evaluated at each point with the point's exact
+  // form factor: a remainder interpolated between leaves would blend in light that a neighbour keeps
+  // there and this leaf gathers (10-20% too bright along the Cornell box's walls).
   std::vector<std::size_t> count(element_count + 1, 0);
   std::vector<Rgb> remainder(element_count, Rgb(0.0));
-  std::vector<char> forward_gathered(solved_.links.size()), backward_gathered(solved_.links.size());
   const auto carries = [&](double form_factor, const Element& source) {
     return form_factor > 0 || traced_emitter(source);
   };
-  for (std::size_t i = 0; i < solved_.links.size(); ++i) {
-    const Link& l = solved_.links[i];
-    forward_gathered[i] = carries(l.form_factor, *l.source) && gathers(*l.receiver, *l.source, l.variation);
-    backward_gathered[i] = carries(l.reverse_form_factor, *l.receiver) && gathers(*l.source, *l.receiver, l.reverse_variation);
-    if (forward_gathered[i]) ++count[l.receiver->index];
-    else remainder[l.receiver->index] += l.form_factor * solved_.radiosity[l.source->index];
-    if (backward_gathered[i]) ++count[l.source->index];
-    else remainder[l.source->index] += l.reverse_form_factor * solved_.radiosity[l.receiver->index];
+  for (const Link& l : solved_.links) {
+    if (carries(l.form_factor, *l.source)) ++count[l.receiver->index];
+    if (carries(l.reverse_form_factor, *l.receiver)) ++count[l.source->index];
   }
   gathered_begin_.assign(element_count + 1, 0);
   for (std::size_t e = 0; e < element_count; ++e) gathered_begin_[e + 1] = gathered_begin_[e] + count[e];
   gathered_.resize(gathered_begin_.back());
-  gathered_link_count_ = gathered_.size();
   std::vector<std::size_t> fill(gathered_begin_.begin(), gathered_begin_.end() - 1);
-  for (std::size_t i = 0; i < solved_.links.size(); ++i) {
-    const Link& l = solved_.links[i];
-    if (forward_gathered[i])
-      gathered_[fill[l.receiver->index]++] = {l.source, l.visible_fraction, is_emitter(*l.source), l.unoccluded};
-    if (backward_gathered[i])
-      gathered_[fill[l.source->index]++] = {l.receiver, l.visible_fraction, is_emitter(*l.receiver), l.unoccluded};
+  for (const Link& l : solved_.links) {
+    if (carries(l.form_factor, *l.source)) {
+      const bool traced = gathers(*l.receiver, *l.source, l.variation);
+      gathered_link_count_ += traced;
+      gathered_[fill[l.receiver->index]++] = {l.source, l.visible_fraction, is_emitter(*l.source), l.unoccluded, traced};
+    }
+    if (carries(l.reverse_form_factor, *l.receiver)) {
+      const bool traced = gathers(*l.source, *l.receiver, l.reverse_variation);
+      gathered_link_count_ += traced;
+      gathered_[fill[l.source->index]++] = {l.receiver, l.visible_fraction, is_emitter(*l.receiver), l.unoccluded, traced};
+    }
   }
+
+  shapes_.resize(element_count);
+  for (int p = 0; p < hierarchy.patch_count(); ++p)
+    for_each_element(hierarchy.root(p), [&](const Element& e) {
+      const Vec3 centre = corner_mean(e.corners, e.corner_count);
+      double radius_squared = 0;
+      for (int i = 0; i < e.corner_count; ++i) radius_squared = std::max(radius_squared, glm::dot(e.corners[i] - centre, e.corners[i] - centre));
+      shapes_[e.index] = {centre, radius_squared};
+    });
 
   // Cluster links join far surfaces, whose light is smooth: it belongs to the remainder.
   for (std::size_t e = 0; e < solved_.cluster_irradiance.size(); ++e) remainder[e] += solved_.cluster_irradiance[e];
@@ -122,6 +134,21 @@ const Element& FinalGather::leaf_at(int patch, const Vec3& point) const {
     e = best;
   }
   return *e;
+}
+
+// F(x -> s): Lambert's formula, or the differential one where s is far enough for it to agree (the
+// gather evaluates every link at every point: the exact formula's arc tangents would be most of its time).
+double FinalGather::form_factor(const Vec3& x, const Vec3& n, const Element& source) const {
+  const SourceShape& shape = shapes_[source.index];
+  const Vec3 d = shape.centre - x;
+  const double distance_squared = glm::dot(d, d);
+  if (distance_squared > kFarSourceRadii * kFarSourceRadii * shape.radius_squared) {
+    const double cos_here = glm::dot(n, d), cos_there = -glm::dot(scene_.patches[source.patch].normal, d);
+    if (cos_here <= 0 || cos_there <= 0) return 0;
+    constexpr double kPi = 3.14159265358979323846;
+    return cos_here * cos_there * source.area / (kPi * distance_squared * distance_squared);
+  }
+  return point_to_polygon_form_factor(x, n, source.corners, source.corner_count);
 }
 
 // V(x, s): the share of the unoccluded kernel from source element s that reaches x, from stratified
@@ -187,12 +214,15 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
   for (const Element* e = &leaf; e; e = e->parent) {
     for (std::size_t i = gathered_begin_[e->index]; i < gathered_begin_[e->index + 1]; ++i) {
       const GatheredSource& g = gathered_[i];
-      const double f = point_to_polygon_form_factor(point, p.normal, g.source->corners, g.source->corner_count);
-      if (f <= 0) continue;
       // Rays only where the link may be occluded: where its shaft holds a patch, toward emitters always,
       // elsewhere where its samples saw a blocker.
-      const bool trace = solved_.visibility && !(g.unoccluded && on_leaf) && (g.emitter || g.visible_fraction < 1);
-      const double v = trace ? visible_fraction(point, p.normal, *g.source) : 1.0;
+      const bool trace = g.traced && solved_.visibility && !(g.unoccluded && on_leaf) && (g.emitter || g.visible_fraction < 1);
+      const double f = form_factor(point, p.normal, *g.source);
+      if (f <= 0) continue;
+      // Untraced, the link's samples' visible fraction stands for the point's, taken over the part of
+      // the receiver that light can reach.
+      const double v = trace ? visible_fraction(point, p.normal, *g.source)
+                             : g.unoccluded ? 1.0 : std::min(1.0, g.visible_fraction * solved_.spread[e->index]);
       gathered += f * v * solved_.radiosity[g.source->index];
     }
   }

@@ -1,13 +1,13 @@
 // The final gather (the "local pass" of Lischinski, Tampieri & Greenberg 1993; Smits, Arvo &
 // Greenberg 1994): radiosity at an output point evaluated from the solved hierarchy rather than
 // interpolated between leaves,
-//   B(x) = E + rho [ sum over gathered links of x's leaf and its ancestors of F(x -> s) V(x, s) B_s ] + R(x),
-// F(x -> s) Lambert's exact point-to-polygon form factor, V(x, s) the kernel-weighted visible fraction
-// of stratified shadow rays toward s, and R(x) the smooth reconstruction of what the other links
-// carry (scaled by each leaf's form-factor correction, as the solve does). Links from emitters are gathered wherever
-// rays are traced; any other link where the light it carries may vary over its receiver by more than
-// gather_eps of the largest reflected radiosity: rho_r B_s (k_max - k_min) A_s, the conservative bound
-// on its variation, in units of light.
+//   B(x) = E + rho [ sum over the links of x's leaf and its ancestors of F(x -> s) V(x, s) B_s ] + R(x),
+// F(x -> s) Lambert's exact point-to-polygon form factor and R(x) the smooth reconstruction of what
+// cluster links carry (scaled by each leaf's form-factor correction, as the solve does). V(x, s) is the
+// kernel-weighted visible fraction of stratified shadow rays toward s from links from emitters wherever
+// rays are traced, and from any other link where the light it carries may vary over its receiver by
+// more than gather_eps of the largest reflected radiosity: rho_r B_s (k_max - k_min) A_s, the
+// conservative bound on its variation, in units of light; elsewhere it is the link's own samples'.
 #pragma once
 
 #include <atomic>
@@ -42,6 +42,7 @@ class FinalGather {
   Rgb at(int patch, const Vec3& point) const;
 
   std::uint64_t rays() const { return rays_.load(std::memory_order_relaxed); }
+  // Link directions traced at each point (emitters', and those whose light may vary over their receiver).
   std::size_t gathered_links() const { return gathered_link_count_; }
   // Everything the visibility oracle has traced: refinement's rays and the gather's so far.
   VisibilityWork visibility_work() const { return solved_.visibility ? solved_.visibility->work() : VisibilityWork{}; }
@@ -52,8 +53,15 @@ class FinalGather {
     float visible_fraction;  // of the link's own samples
     bool emitter;
     bool unoccluded;         // the link's shaft holds no patch: every point of its receiver sees all of it
+    bool traced;             // its light may vary over the receiver by more than gather_eps: rays at each point
+  };
+  // Per element: what the form factor from a far point needs.
+  struct SourceShape {
+    Vec3 centre;
+    double radius_squared;  // of the smallest sphere about the centre holding the corners
   };
   const Element& leaf_at(int patch, const Vec3& point) const;
+  double form_factor(const Vec3& x, const Vec3& n, const Element& source) const;
   double visible_fraction(const Vec3& x, const Vec3& n, const Element& source) const;
 
   const Scene& scene_;
@@ -61,6 +69,7 @@ class FinalGather {
   int gather_rays_;
   std::vector<std::size_t> gathered_begin_;  // gathered links into element e: [begin[e], begin[e+1])
   std::vector<GatheredSource> gathered_;
+  std::vector<SourceShape> shapes_;          // per Element::index
   std::size_t gathered_link_count_ = 0;
   ConformingMesh remainder_;                 // R(x): what the links not gathered carry, reconstructed
   mutable std::atomic<std::uint64_t> rays_{0};

@@ -7,7 +7,11 @@ that accepted each link: floor 1.8%, worst 5.1%, mean 2.6%, empty box 2.8%), and
 capped at 1 in an open scene, which darkened every receiver that sees surfaces almost all round
 (mean 1.78%, empty box 1.19%). The mean is also broken without the weighting by uncovered share (1.06%: the
 floor under the blocks and the ceiling behind the lamp, averaged into coarse elements, darken what
-sees them), and points there, which the reference holds at 0, must read 0."""
+sees them), and points there, which the reference holds at 0, must read 0. The floor's texels along
+the three walls, against the path tracer's 64 x 64 grid (tests/data/reference/cornell_floor_grid.csv),
+catch a gather that blends a neighbouring leaf's share of a wall's light into light it gathers itself
+(each wall's row off by up to 15% on average; 4.4% today), and which also left the short block's
+face 11 3.7% bright and the mean over faces at 0.94%."""
 import subprocess
 import tempfile
 import json
@@ -22,7 +26,7 @@ SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 CLI = os.environ["PENUMBRA_CLI"]
 CASES = [
     # scene, reference, bound on the floor, on every face, on the mean over faces
-    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.038, 0.010),
+    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.025, 0.009),
     ("tests/data/scenes/cornell_empty.obj", "tests/data/reference/cornell_empty_faces.json", 0.0105, 0.0105, 0.0105),
 ]
 
@@ -70,8 +74,46 @@ def buried_points():
     return failures
 
 
+# Per wall: (name, which grid cells lie along it, bound on each channel's mean error over them, and on its RMS).
+WALL_ROWS = [("red wall", lambda i, j: i == 0), ("green wall", lambda i, j: i == 63), ("back wall", lambda i, j: j == 63)]
+WALL_MEAN_BOUND, WALL_RMS_BOUND = 0.05, 0.10
+
+
+def floor_along_walls():
+    """Failures where the floor's texels along a wall are off the reference grid, per wall and channel."""
+    grid = json.load(open(os.path.join(SOURCE, "tests/data/reference/cornell_floor_grid.json")))
+    cells = np.loadtxt(os.path.join(SOURCE, "tests/data/reference/cornell_floor_grid.csv"), delimiter=",", skiprows=1)
+    i, j, n = cells[:, 0], cells[:, 1], grid["n"]
+    points = (np.array(grid["origin"]) + ((i + 0.5) / n)[:, None] * np.array(grid["u_axis"])
+              + ((j + 0.5) / n)[:, None] * np.array(grid["v_axis"]))
+    along = np.zeros(len(cells), bool)
+    for _, row in WALL_ROWS:
+        along |= row(i, j)
+    with tempfile.TemporaryDirectory() as work:
+        probes = os.path.join(work, "probes.csv")
+        np.savetxt(probes, np.hstack([points[along], np.tile(grid["normal"], (along.sum(), 1))]), delimiter=",",
+                   fmt="%.9g", header="x,y,z,nx,ny,nz", comments="")
+        subprocess.run([CLI, "bake", os.path.join(SOURCE, "examples/cornell/cornell.obj"), "-o", os.path.join(work, "out"),
+                        "--probe", probes, "--progress", "none"], check=True)
+        baked = np.zeros((len(cells), 3))
+        baked[along] = np.loadtxt(os.path.join(work, "out", "probe.csv"), delimiter=",", skiprows=1, ndmin=2)[:, 3:6]
+    failures = []
+    for name, row in WALL_ROWS:
+        chosen = row(i, j) & (cells[:, 2:5].max(axis=1) > 0)
+        error = baked[chosen] / cells[chosen, 2:5] - 1
+        mean, rms = error.mean(axis=0), np.sqrt((error ** 2).mean(axis=0))
+        print(f"floor along the {name}: mean error {100 * mean.round(4)}%, RMS {100 * rms.round(4)}% over {chosen.sum()} texels "
+              f"(bounds {100 * WALL_MEAN_BOUND:g}%, {100 * WALL_RMS_BOUND:g}%)")
+        if not (np.all(np.abs(mean) < WALL_MEAN_BOUND) and np.all(rms < WALL_RMS_BOUND)):
+            failures.append(f"the floor along the {name} is off by {100 * mean.round(4)}% on average, RMS {100 * rms.round(4)}%")
+    return failures
+
+
 def main():
     failed_cases = 0
+    for failure in floor_along_walls():
+        print(failure)
+        failed_cases += 1
     for failure in buried_points():
         print(failure)
         failed_cases += 1
