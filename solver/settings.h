@@ -38,7 +38,7 @@ struct SolverSettings {
   std::size_t memory_budget_mb = 0;  // 0: resolve_memory_budget sets it from the machine
   Transport transport = Transport::independent;
   Reconstruction reconstruction = Reconstruction::gather;
-  double gather_eps = 0.002;
+  double gather_eps = 0.05;
   int gather_rays = 32;
   Clustering clusters = Clustering::on;
   ShaftCulling shaft_culling = ShaftCulling::on;
@@ -123,8 +123,9 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "shadow rays toward every emitter and along the links whose light may vary over their receiver (default); "
        "smooth = linear interpolation of the leaves over the crack-free mesh"},
       {"gather-eps", &S::gather_eps,
-       "trace a link's shadow rays at the point where its light may vary over the receiver by more than this "
-       "fraction of the largest reflected radiosity (emission excluded); elsewhere its samples' visible fraction stands"},
+       "per element, shadow rays at each point along its links whose light may vary most over it, until what the "
+       "others may vary by, together, is within this fraction of the largest reflected radiosity (emission "
+       "excluded); elsewhere a link's samples' visible fraction stands"},
       {"gather-rays", &S::gather_rays,
        "shadow rays from each point toward each emitter, and toward each source of a traced link its samples "
        "saw partly blocked; where they disagree, four times as many"},

@@ -53,10 +53,14 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   // find. Rays go toward the link's own piece of the emitter, which the refinement made small where
   // the emitter is seen through an opening.
   const auto traced_emitter = [&](const Element& source) { return solved_.visibility && is_emitter(source); };
-  const auto gathers = [&](const Element& receiver, const Element& source, double variation) {
-    if (traced_emitter(source)) return true;
+  // A link's bound on how much its light may vary over its receiver, in units of light: the kernel's
+  // range, and where its samples saw it partly blocked its whole unoccluded form factor, since any point
+  // may see all of it or none.
+  const auto variation_bound = [&](const Element& receiver, const Element& source, double form_factor,
+                                   double kernel_variation, float visible_fraction) {
     const double rho = max_channel(scene_.material_of(scene_.patches[receiver.patch]).reflectance);
-    return rho * max_channel(solved_.radiosity[source.index]) * variation > threshold;
+    const double occluded = visible_fraction < 1 && visible_fraction > 0 ? form_factor / visible_fraction : 0.0;
+    return rho * max_channel(solved_.radiosity[source.index]) * (kernel_variation + occluded);
   };
 
   // Per element, every link that carries light to it, evaluated at each point with the point's exact
@@ -74,19 +78,36 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   gathered_begin_.assign(element_count + 1, 0);
   for (std::size_t e = 0; e < element_count; ++e) gathered_begin_[e + 1] = gathered_begin_[e] + count[e];
   gathered_.resize(gathered_begin_.back());
+  std::vector<float> bound(gathered_.size());
   std::vector<std::size_t> fill(gathered_begin_.begin(), gathered_begin_.end() - 1);
   for (const Link& l : solved_.links) {
     if (carries(l.form_factor, *l.source)) {
-      const bool traced = gathers(*l.receiver, *l.source, l.variation);
-      gathered_link_count_ += traced;
-      gathered_[fill[l.receiver->index]++] = {l.source, l.visible_fraction, is_emitter(*l.source), l.unoccluded, traced};
+      const std::size_t i = fill[l.receiver->index]++;
+      gathered_[i] = {l.source, l.visible_fraction, is_emitter(*l.source), l.unoccluded, traced_emitter(*l.source)};
+      bound[i] = static_cast<float>(variation_bound(*l.receiver, *l.source, l.form_factor, l.variation, l.visible_fraction));
     }
     if (carries(l.reverse_form_factor, *l.receiver)) {
-      const bool traced = gathers(*l.source, *l.receiver, l.reverse_variation);
-      gathered_link_count_ += traced;
-      gathered_[fill[l.source->index]++] = {l.receiver, l.visible_fraction, is_emitter(*l.receiver), l.unoccluded, traced};
+      const std::size_t i = fill[l.source->index]++;
+      gathered_[i] = {l.receiver, l.visible_fraction, is_emitter(*l.receiver), l.unoccluded, traced_emitter(*l.receiver)};
+      bound[i] = static_cast<float>(variation_bound(*l.source, *l.receiver, l.reverse_form_factor, l.reverse_variation, l.visible_fraction));
     }
   }
+  // Per element, rays along its links of largest bound until what the others may vary by, together,
+  // is within the threshold: many links each below it can still shade a point beside a box.
+  std::vector<std::size_t> order;
+  for (std::size_t e = 0; e < element_count; ++e) {
+    const std::size_t begin = gathered_begin_[e], end = gathered_begin_[e + 1];
+    double untraced = 0;
+    order.clear();
+    for (std::size_t i = begin; i < end; ++i)
+      if (!gathered_[i].traced) untraced += bound[i], order.push_back(i);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return bound[a] != bound[b] ? bound[a] > bound[b] : a < b; });
+    for (std::size_t k = 0; k < order.size() && untraced > threshold; ++k) {
+      gathered_[order[k]].traced = true;
+      untraced -= bound[order[k]];
+    }
+  }
+  for (const GatheredSource& g : gathered_) gathered_link_count_ += g.traced;
 
   shapes_.resize(element_count);
   for (int p = 0; p < hierarchy.patch_count(); ++p)

@@ -4,10 +4,11 @@
 //   B(x) = E + rho [ sum over the links of x's leaf and its ancestors of F(x -> s) V(x, s) B_s ] + R(x),
 // F(x -> s) Lambert's exact point-to-polygon form factor and R(x) the smooth reconstruction of what
 // cluster links carry (scaled by each leaf's form-factor correction, as the solve does). V(x, s) is the
-// kernel-weighted visible fraction of stratified shadow rays toward s from links from emitters wherever
-// rays are traced, and from any other link where the light it carries may vary over its receiver by
-// more than gather_eps of the largest reflected radiosity: rho_r B_s (k_max - k_min) A_s, the
-// conservative bound on its variation, in units of light; elsewhere it is the link's own samples'.
+// kernel-weighted visible fraction of stratified shadow rays toward s along links from emitters wherever
+// rays are traced, and along each element's links whose light may vary most over it (rho_r B_s times
+// the kernel's range (k_max - k_min) A_s, plus the unoccluded form factor where the link's samples saw
+// it partly blocked), until what the others may vary by, together, is within gather_eps of the largest
+// reflected radiosity; elsewhere it is the link's own samples' visible fraction.
 #pragma once
 
 #include <atomic>
@@ -53,7 +54,7 @@ class FinalGather {
     float visible_fraction;  // of the link's own samples
     bool emitter;
     bool unoccluded;         // the link's shaft holds no patch: every point of its receiver sees all of it
-    bool traced;             // its light may vary over the receiver by more than gather_eps: rays at each point
+    bool traced;             // rays at each point (emitters', and the element's links that may vary most)
   };
   // Per element: what the form factor from a far point needs.
   struct SourceShape {

@@ -11,7 +11,9 @@ sees them), and points there, which the reference holds at 0, must read 0. The f
 the three walls, against the path tracer's 64 x 64 grid (tests/data/reference/cornell_floor_grid.csv),
 catch a gather that blends a neighbouring leaf's share of a wall's light into light it gathers itself
 (each wall's row off by up to 15% on average; 4.4% today), and which also left the short block's
-face 11 3.7% bright and the mean over faces at 0.94%."""
+face 11 3.7% bright and the mean over faces at 0.94%; and the whole grid's RMS catches a gather that
+decides each link's shadow rays by its own bound alone, which leaves the floor beside the blocks lit
+by many dim links that the blocks hide (1.31%)."""
 import subprocess
 import tempfile
 import json
@@ -74,44 +76,49 @@ def buried_points():
     return failures
 
 
-# Per wall: (name, which grid cells lie along it, bound on each channel's mean error over them, and on its RMS).
+# Per wall: (name, which grid cells lie along it); bounds on each channel's mean error over them and on its RMS.
 WALL_ROWS = [("red wall", lambda i, j: i == 0), ("green wall", lambda i, j: i == 63), ("back wall", lambda i, j: j == 63)]
 WALL_MEAN_BOUND, WALL_RMS_BOUND = 0.05, 0.10
+# The whole grid: RMS over cells of each cell's worst channel, relative to the reference's maximum (the
+# study's report measure). 1.31% when each link's shadow rays were decided alone, by its own bound.
+GRID_RMS_BOUND = 0.0125
 
 
-def floor_along_walls():
-    """Failures where the floor's texels along a wall are off the reference grid, per wall and channel."""
+def floor_grid():
+    """Failures where the floor's texels are off the reference grid: along each wall, and as a whole."""
     grid = json.load(open(os.path.join(SOURCE, "tests/data/reference/cornell_floor_grid.json")))
     cells = np.loadtxt(os.path.join(SOURCE, "tests/data/reference/cornell_floor_grid.csv"), delimiter=",", skiprows=1)
     i, j, n = cells[:, 0], cells[:, 1], grid["n"]
     points = (np.array(grid["origin"]) + ((i + 0.5) / n)[:, None] * np.array(grid["u_axis"])
               + ((j + 0.5) / n)[:, None] * np.array(grid["v_axis"]))
-    along = np.zeros(len(cells), bool)
-    for _, row in WALL_ROWS:
-        along |= row(i, j)
+    reference = cells[:, 2:5]
     with tempfile.TemporaryDirectory() as work:
         probes = os.path.join(work, "probes.csv")
-        np.savetxt(probes, np.hstack([points[along], np.tile(grid["normal"], (along.sum(), 1))]), delimiter=",",
+        np.savetxt(probes, np.hstack([points, np.tile(grid["normal"], (len(points), 1))]), delimiter=",",
                    fmt="%.9g", header="x,y,z,nx,ny,nz", comments="")
         subprocess.run([CLI, "bake", os.path.join(SOURCE, "examples/cornell/cornell.obj"), "-o", os.path.join(work, "out"),
                         "--probe", probes, "--progress", "none"], check=True)
-        baked = np.zeros((len(cells), 3))
-        baked[along] = np.loadtxt(os.path.join(work, "out", "probe.csv"), delimiter=",", skiprows=1, ndmin=2)[:, 3:6]
+        baked = np.loadtxt(os.path.join(work, "out", "probe.csv"), delimiter=",", skiprows=1, ndmin=2)[:, 3:6]
     failures = []
     for name, row in WALL_ROWS:
-        chosen = row(i, j) & (cells[:, 2:5].max(axis=1) > 0)
-        error = baked[chosen] / cells[chosen, 2:5] - 1
+        chosen = row(i, j) & (reference.max(axis=1) > 0)
+        error = baked[chosen] / reference[chosen] - 1
         mean, rms = error.mean(axis=0), np.sqrt((error ** 2).mean(axis=0))
         print(f"floor along the {name}: mean error {100 * mean.round(4)}%, RMS {100 * rms.round(4)}% over {chosen.sum()} texels "
               f"(bounds {100 * WALL_MEAN_BOUND:g}%, {100 * WALL_RMS_BOUND:g}%)")
         if not (np.all(np.abs(mean) < WALL_MEAN_BOUND) and np.all(rms < WALL_RMS_BOUND)):
             failures.append(f"the floor along the {name} is off by {100 * mean.round(4)}% on average, RMS {100 * rms.round(4)}%")
+    valid = reference.max(axis=1) > 0
+    grid_rms = np.sqrt((np.abs(baked - reference)[valid].max(axis=1) ** 2).mean()) / reference[valid].max()
+    print(f"floor grid: RMS {100 * grid_rms:.2f}% of the maximum over {valid.sum()} cells (bound {100 * GRID_RMS_BOUND:g}%)")
+    if not grid_rms < GRID_RMS_BOUND:
+        failures.append(f"the floor grid is off by {100 * grid_rms:.2f}% RMS")
     return failures
 
 
 def main():
     failed_cases = 0
-    for failure in floor_along_walls():
+    for failure in floor_grid():
         print(failure)
         failed_cases += 1
     for failure in buried_points():
