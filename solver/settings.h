@@ -127,8 +127,8 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "others may vary by, together, is within this fraction of the largest reflected radiosity (emission "
        "excluded); elsewhere a link's samples' visible fraction stands"},
       {"gather-rays", &S::gather_rays,
-       "shadow rays from each point toward each emitter, and toward each source of a traced link its samples "
-       "saw partly blocked; where they disagree, four times as many"},
+       "shadow rays from each point toward each emitter, a quarter as many toward each other source of a traced "
+       "link its samples saw partly blocked; where they disagree, four times as many"},
       {"clusters", &S::clusters,
        "on: refinement starts from a hierarchy of clusters over the patches, and groups of surfaces far enough apart "
        "that no point of one can see more than Feps of the other's area (A/(π d²)) exchange light through one cluster "

@@ -18,6 +18,9 @@ constexpr double kOnSurface = 1e-6;
 // A source farther than this many times its radius is a point source to the gather: Lambert's exact
 // formula differs from the differential one by about (radius / distance)^2, here 0.16%.
 constexpr double kFarSourceRadii = 25;
+// Toward a source that does not emit, the first round casts this many times fewer rays than toward an
+// emitter: reflected light is dimmer and its shadows softer (M4: the same floor error, 0.8 s sooner).
+constexpr int kIndirectRayDivisor = 4;
 // Rays that decide whether a point of a partly buried leaf is itself buried (at most: the first that
 // meets the front of a surface ends the test).
 constexpr int kBuriedTestRays = 8;
@@ -172,17 +175,17 @@ double FinalGather::form_factor(const Vec3& x, const Vec3& n, const Element& sou
   return point_to_polygon_form_factor(x, n, source.corners, source.corner_count);
 }
 
-// V(x, s): the share of the unoccluded kernel from source element s that reaches x, from stratified
+// V(x, s): the share of the unoccluded kernel from source element s that reaches x, from first_rays stratified
 // rays toward it; four times as many rays where the first ones disagree. Every point aims at the same
 // points of s, so V changes only where a ray crosses a silhouette: smooth shadows, no grain, and no
 // jump between neighbouring points that link the same pieces of the emitter.
-double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element& element) const {
+double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element& element, int first_rays) const {
   const Patch& source = scene_.patches[element.patch];
   SampleRng rng(mix_seed(element.key, static_cast<std::uint64_t>(element.patch)));
   double weighted_visible = 0, weighted_total = 0;
   int visible_count = 0, cast = 0;
   for (int round = 0; round < 2; ++round) {
-    const int n_rays = round == 0 ? gather_rays_ : 3 * gather_rays_;
+    const int n_rays = round == 0 ? first_rays : 3 * first_rays;
     const auto uv = stratified_unit_square(n_rays, rng);
     for (int start = 0; start < n_rays; start += 16) {
       const int count = std::min(16, n_rays - start);
@@ -242,7 +245,7 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
       if (f <= 0) continue;
       // Untraced, the link's samples' visible fraction stands for the point's, taken over the part of
       // the receiver that light can reach.
-      const double v = trace ? visible_fraction(point, p.normal, *g.source)
+      const double v = trace ? visible_fraction(point, p.normal, *g.source, g.emitter ? gather_rays_ : std::max(1, gather_rays_ / kIndirectRayDivisor))
                              : g.unoccluded ? 1.0 : std::min(1.0, g.visible_fraction * solved_.spread[e->index]);
       gathered += f * v * solved_.radiosity[g.source->index];
     }
