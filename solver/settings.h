@@ -23,6 +23,7 @@ enum class Reconstruction { gather, smooth };
 enum class LowerBound { sampled, zero };
 enum class Clustering { on, off };
 enum class ShaftCulling { on, off };
+enum class LeafGather { on, off };
 
 struct SolverSettings {
   std::string oracle = "tebw";
@@ -40,6 +41,7 @@ struct SolverSettings {
   Reconstruction reconstruction = Reconstruction::gather;
   double gather_eps = 0.05;
   int gather_rays = 32;
+  LeafGather leaf_gather = LeafGather::on;
   Clustering clusters = Clustering::on;
   ShaftCulling shaft_culling = ShaftCulling::on;
 };
@@ -66,6 +68,10 @@ inline const std::vector<ChoiceName<ShaftCulling>>& choice_names(ShaftCulling) {
   static const std::vector<ChoiceName<ShaftCulling>> names{{ShaftCulling::on, "on"}, {ShaftCulling::off, "off"}};
   return names;
 }
+inline const std::vector<ChoiceName<LeafGather>>& choice_names(LeafGather) {
+  static const std::vector<ChoiceName<LeafGather>> names{{LeafGather::on, "on"}, {LeafGather::off, "off"}};
+  return names;
+}
 inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstruction) {
   static const std::vector<ChoiceName<Reconstruction>> names{{Reconstruction::gather, "gather"}, {Reconstruction::smooth, "smooth"}};
   return names;
@@ -74,7 +80,7 @@ inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstructio
 using SettingMember = std::variant<std::string SolverSettings::*, double SolverSettings::*, int SolverSettings::*,
                                    std::size_t SolverSettings::*, LowerBound SolverSettings::*, Transport SolverSettings::*,
                                    Reconstruction SolverSettings::*, Clustering SolverSettings::*,
-                                   ShaftCulling SolverSettings::*>;
+                                   ShaftCulling SolverSettings::*, LeafGather SolverSettings::*>;
 
 struct SolverSettingRow {
   const char* name;      // the option is --name; stats.json's "settings" key is name
@@ -129,6 +135,11 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
       {"gather-rays", &S::gather_rays,
        "shadow rays from each point toward each emitter, a quarter as many toward each other source of a traced "
        "link its samples saw partly blocked; where they disagree, four times as many"},
+      {"leaf-gather", &S::leaf_gather,
+       "on: before the outputs, the final gather runs once at the centre of every leaf light can reach, and those "
+       "values replace the solve's, so that output points read sources whose radiosity carries each link's exact "
+       "form factor at the leaf, not its average over the link's receiver (matters at contacts: the floor along a "
+       "wall, beside a box); off: outputs read the solve's leaves (reconstruction gather only)"},
       {"clusters", &S::clusters,
        "on: refinement starts from a hierarchy of clusters over the patches, and groups of surfaces far enough apart "
        "that no point of one can see more than Feps of the other's area (A/(π d²)) exchange light through one cluster "

@@ -9,6 +9,9 @@
 #include "solver/refinement/form_factor.h"
 #include "solver/refinement/sampling.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 namespace penumbra {
 namespace {
 
@@ -143,6 +146,41 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   }
   patch_leaf_begin.push_back(leaves.size());
   remainder_ = build_conforming_mesh(scene_, leaves, patch_leaf_begin);
+  if (settings.leaf_gather == LeafGather::on) gather_leaves();
+}
+
+// One Jacobi step of the gather at the leaves: every leaf light can reach, wholly uncovered, takes the
+// gather at its centre, and elements above take their leaves' uncovered-area mean, as the solve's
+// pull does. One step, not a solve: repeated, the values drift toward the centres' collocation
+// solution (the Cornell faces from 0.58% to 0.69% mean error in three), away from the leaves' means.
+void FinalGather::gather_leaves() {
+  const Hierarchy& hierarchy = *solved_.hierarchy;
+  std::vector<const Element*> reached;
+  for (int p = 0; p < hierarchy.patch_count(); ++p)
+    for_each_element(hierarchy.root(p), [&](const Element& e) {
+      // A partly covered leaf's centre may be buried: it keeps the solve's mean over its uncovered part.
+      if (e.is_leaf() && solved_.spread[e.index] > 0 && e.uncovered >= 1) reached.push_back(&e);
+    });
+  std::vector<Rgb> gathered(reached.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, reached.size(), 64), [&](const auto& range) {
+    enable_flush_to_zero();
+    for (std::size_t k = range.begin(); k != range.end(); ++k) gathered[k] = at(reached[k]->patch, reached[k]->point(0.5, 0.5));
+  });
+  for (std::size_t k = 0; k < reached.size(); ++k) solved_.radiosity[reached[k]->index] = gathered[k];
+  for (int p = 0; p < hierarchy.patch_count(); ++p) {
+    const auto pull = [&](const Element& e, auto& self) -> double {
+      const double uncovered_area = solved_.spread[e.index] > 0 ? e.area / solved_.spread[e.index] : 0.0;
+      if (e.is_leaf()) return uncovered_area;
+      Rgb sum(0.0);
+      for (const auto& child : e.children) {
+        const double weight = self(*child, self);
+        sum += weight * solved_.radiosity[child->index];
+      }
+      if (uncovered_area > 0) solved_.radiosity[e.index] = sum / uncovered_area;
+      return uncovered_area;
+    };
+    pull(hierarchy.root(p), pull);
+  }
 }
 
 const Element& FinalGather::leaf_at(int patch, const Vec3& point) const {

@@ -63,6 +63,7 @@ class FinalGather {
   };
   const Element& leaf_at(int patch, const Vec3& point) const;
   double form_factor(const Vec3& x, const Vec3& n, const Element& source) const;
+  void gather_leaves();
   double visible_fraction(const Vec3& x, const Vec3& n, const Element& source, int first_rays) const;
 
   const Scene& scene_;

@@ -13,7 +13,8 @@ catch a gather that blends a neighbouring leaf's share of a wall's light into li
 (each wall's row off by up to 15% on average; 4.4% today), and which also left the short block's
 face 11 3.7% bright and the mean over faces at 0.94%; and the whole grid's RMS catches a gather that
 decides each link's shadow rays by its own bound alone, which leaves the floor beside the blocks lit
-by many dim links that the blocks hide (1.31%)."""
+by many dim links that the blocks hide (1.31%). Without the gather at the leaves (--leaf-gather off)
+the worst face is 1.80% and the mean 0.72%, past the bounds on every face (1.5%) and the mean (0.7%)."""
 import subprocess
 import tempfile
 import json
@@ -22,13 +23,13 @@ import sys
 
 import numpy as np
 
-from face_means import baked_face_means
+from face_means import baked_face_means, baked_reference_grid, grid_rms
 
 SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 CLI = os.environ["PENUMBRA_CLI"]
 CASES = [
     # scene, reference, bound on the floor, on every face, on the mean over faces
-    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.025, 0.009),
+    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.015, 0.007),
     ("tests/data/scenes/cornell_empty.obj", "tests/data/reference/cornell_empty_faces.json", 0.0105, 0.0105, 0.0105),
 ]
 
@@ -86,19 +87,8 @@ GRID_RMS_BOUND = 0.0125
 
 def floor_grid():
     """Failures where the floor's texels are off the reference grid: along each wall, and as a whole."""
-    grid = json.load(open(os.path.join(SOURCE, "tests/data/reference/cornell_floor_grid.json")))
-    cells = np.loadtxt(os.path.join(SOURCE, "tests/data/reference/cornell_floor_grid.csv"), delimiter=",", skiprows=1)
-    i, j, n = cells[:, 0], cells[:, 1], grid["n"]
-    points = (np.array(grid["origin"]) + ((i + 0.5) / n)[:, None] * np.array(grid["u_axis"])
-              + ((j + 0.5) / n)[:, None] * np.array(grid["v_axis"]))
-    reference = cells[:, 2:5]
-    with tempfile.TemporaryDirectory() as work:
-        probes = os.path.join(work, "probes.csv")
-        np.savetxt(probes, np.hstack([points, np.tile(grid["normal"], (len(points), 1))]), delimiter=",",
-                   fmt="%.9g", header="x,y,z,nx,ny,nz", comments="")
-        subprocess.run([CLI, "bake", os.path.join(SOURCE, "examples/cornell/cornell.obj"), "-o", os.path.join(work, "out"),
-                        "--probe", probes, "--progress", "none"], check=True)
-        baked = np.loadtxt(os.path.join(work, "out", "probe.csv"), delimiter=",", skiprows=1, ndmin=2)[:, 3:6]
+    cells, baked = baked_reference_grid(CLI, SOURCE, "tests/data/reference/cornell_floor_grid.csv")
+    i, j, reference = cells[:, 0], cells[:, 1], cells[:, 2:5]
     failures = []
     for name, row in WALL_ROWS:
         chosen = row(i, j) & (reference.max(axis=1) > 0)
@@ -108,11 +98,10 @@ def floor_grid():
               f"(bounds {100 * WALL_MEAN_BOUND:g}%, {100 * WALL_RMS_BOUND:g}%)")
         if not (np.all(np.abs(mean) < WALL_MEAN_BOUND) and np.all(rms < WALL_RMS_BOUND)):
             failures.append(f"the floor along the {name} is off by {100 * mean.round(4)}% on average, RMS {100 * rms.round(4)}%")
-    valid = reference.max(axis=1) > 0
-    grid_rms = np.sqrt((np.abs(baked - reference)[valid].max(axis=1) ** 2).mean()) / reference[valid].max()
-    print(f"floor grid: RMS {100 * grid_rms:.2f}% of the maximum over {valid.sum()} cells (bound {100 * GRID_RMS_BOUND:g}%)")
-    if not grid_rms < GRID_RMS_BOUND:
-        failures.append(f"the floor grid is off by {100 * grid_rms:.2f}% RMS")
+    rms = grid_rms(cells, baked)
+    print(f"floor grid: RMS {100 * rms:.2f}% of the maximum (bound {100 * GRID_RMS_BOUND:g}%)")
+    if not rms < GRID_RMS_BOUND:
+        failures.append(f"the floor grid is off by {100 * rms:.2f}% RMS")
     return failures
 
 

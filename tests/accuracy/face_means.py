@@ -1,6 +1,8 @@
 """Each face's mean radiosity as Penumbra bakes it, read through --probe at the cell centres of a
 40 x 40 grid strictly inside the face (the way every output reads the solution), beside the
-independent path tracer's means (tests/reference/) for the same faces."""
+independent path tracer's means (tests/reference/) for the same faces; and a bake read at the cells
+of one of the path tracer's receiver grids."""
+import json
 import os
 import subprocess
 import tempfile
@@ -60,3 +62,30 @@ def baked_face_means(cli, scene, *options):
                         *options], check=True, capture_output=True)
         values = np.loadtxt(os.path.join(work, "out", "probe.csv"), delimiter=",", skiprows=1)[:, 3:6]
     return [(name, values[owner == index].mean(axis=0)) for index, (name, _) in enumerate(faces)]
+
+
+def baked_reference_grid(cli, source, reference_csv, *options):
+    """The path tracer's grid (reference_csv, its JSON beside it) and `penumbra bake` of its scene probed
+    at the same cell centres: (cells with columns i, j, r, g, b, ...; baked RGB per cell)."""
+    grid = json.load(open(os.path.join(source, os.path.splitext(reference_csv)[0] + ".json")))
+    cells = np.loadtxt(os.path.join(source, reference_csv), delimiter=",", skiprows=1)
+    n = grid["n"]
+    points = (np.array(grid["origin"]) + ((cells[:, 0] + 0.5) / n)[:, None] * np.array(grid["u_axis"])
+              + ((cells[:, 1] + 0.5) / n)[:, None] * np.array(grid["v_axis"]))
+    with tempfile.TemporaryDirectory() as work:
+        probes = os.path.join(work, "probes.csv")
+        np.savetxt(probes, np.hstack([points, np.tile(grid["normal"], (len(points), 1))]), delimiter=",",
+                   fmt="%.9g", header="x,y,z,nx,ny,nz", comments="")
+        subprocess.run([cli, "bake", os.path.join(source, grid["scene"]), "-o", os.path.join(work, "out"),
+                        "--probe", probes, "--progress", "none", *options], check=True)
+        baked = np.loadtxt(os.path.join(work, "out", "probe.csv"), delimiter=",", skiprows=1, ndmin=2)[:, 3:6]
+    return cells, baked
+
+
+def grid_rms(cells, baked, chosen=None):
+    """RMS over the chosen cells (all lit ones by default) of each cell's worst channel, relative to the
+    reference's maximum: the study's report measure."""
+    reference = cells[:, 2:5]
+    valid = reference.max(axis=1) > 0
+    chosen = valid if chosen is None else chosen & valid
+    return float(np.sqrt((np.abs(baked - reference)[chosen].max(axis=1) ** 2).mean()) / reference[valid].max())
