@@ -1,6 +1,7 @@
 #include "solver/gather/final_gather.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 
@@ -24,6 +25,13 @@ constexpr double kFarSourceRadii = 25;
 // Toward a source that does not emit, the first round casts this many times fewer rays than toward an
 // emitter: reflected light is dimmer and its shadows softer (M4: the same floor error, 0.8 s sooner).
 constexpr int kIndirectRayDivisor = 4;
+// A link's light is interpolated from a leaf's corners only from sources farther from the leaf than
+// this many times their two radii together: across the leaf the light is then near enough linear that
+// the corners miss under 0.3% of it (Cornell, empty box: the same face means as every link per point;
+// at 4 radii its ceiling comes out 0.04% darker, at 2 0.2%).
+constexpr double kCornerSourceReach = 6;
+// A corner whose weight at a point is below this is left out (the point is its leaf's vertex or edge).
+constexpr double kNegligibleWeight = 1e-6;
 // Rays that decide whether a point of a partly buried leaf is itself buried (at most: the first that
 // meets the front of a surface ends the test).
 constexpr int kBuriedTestRays = 8;
@@ -147,6 +155,7 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   patch_leaf_begin.push_back(leaves.size());
   remainder_ = build_conforming_mesh(scene_, leaves, patch_leaf_begin);
   if (settings.leaf_gather == LeafGather::on) gather_leaves();
+  corner_light_ = std::make_unique<CornerLight[]>(element_count);
 }
 
 // One Jacobi step of the gather at the leaves: every leaf light can reach, wholly uncovered, takes the
@@ -164,7 +173,7 @@ void FinalGather::gather_leaves() {
   std::vector<Rgb> gathered(reached.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, reached.size(), 64), [&](const auto& range) {
     enable_flush_to_zero();
-    for (std::size_t k = range.begin(); k != range.end(); ++k) gathered[k] = at(reached[k]->patch, reached[k]->point(0.5, 0.5));
+    for (std::size_t k = range.begin(); k != range.end(); ++k) gathered[k] = evaluate(reached[k]->patch, reached[k]->point(0.5, 0.5), false);
   });
   for (std::size_t k = 0; k < reached.size(); ++k) solved_.radiosity[reached[k]->index] = gathered[k];
   for (int p = 0; p < hierarchy.patch_count(); ++p) {
@@ -248,7 +257,91 @@ double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element
   return static_cast<double>(visible_count) / cast;
 }
 
-Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
+// Whether a link's light at points of a leaf is taken from the leaf's corners: neither an emitter's
+// (direct light is resolved per point) nor traced (its shadows are), so its form factor is all that
+// varies, and its source far enough from the leaf for that to be smooth across it.
+bool FinalGather::from_corners(const GatheredSource& g, const Element& leaf) const {
+  if (g.emitter || (g.traced && solved_.visibility && g.visible_fraction < 1)) return false;
+  const SourceShape& here = shapes_[leaf.index];
+  const SourceShape& there = shapes_[g.source->index];
+  const Vec3 gap = there.centre - here.centre;
+  const double reach = std::sqrt(here.radius_squared) + std::sqrt(there.radius_squared);
+  return glm::dot(gap, gap) > kCornerSourceReach * kCornerSourceReach * reach * reach;
+}
+
+// What the links of x's leaf and its ancestors bring to x, those whose light is taken from the corners
+// (from_corners) or the others (per point).
+Rgb FinalGather::links_at(const Element& leaf, const Vec3& x, const Vec3& n, bool on_leaf, bool corner_links) const {
+  Rgb gathered(0.0);
+  for (const Element* e = &leaf; e; e = e->parent) {
+    for (std::size_t i = gathered_begin_[e->index]; i < gathered_begin_[e->index + 1]; ++i) {
+      const GatheredSource& g = gathered_[i];
+      if (from_corners(g, leaf) != corner_links) continue;
+      // Rays only where the link may be occluded: where its shaft holds a patch, toward emitters always,
+      // elsewhere where its samples saw a blocker.
+      const bool trace = g.traced && solved_.visibility && !(g.unoccluded && on_leaf) && (g.emitter || g.visible_fraction < 1);
+      const double f = form_factor(x, n, *g.source);
+      if (f <= 0) continue;
+      // Untraced, the link's samples' visible fraction stands for the point's, taken over the part of
+      // the receiver that light can reach.
+      const double v = trace ? visible_fraction(x, n, *g.source, g.emitter ? gather_rays_ : std::max(1, gather_rays_ / kIndirectRayDivisor))
+                             : g.unoccluded ? 1.0 : std::min(1.0, g.visible_fraction * solved_.spread[e->index]);
+      gathered += f * v * solved_.radiosity[g.source->index];
+    }
+  }
+  return gathered;
+}
+
+// The corner links' light at a leaf's corner, each corner evaluated once, a hair inside the leaf.
+Rgb FinalGather::corner_light(const Element& leaf, int corner) const {
+  CornerLight& cache = corner_light_[leaf.index];
+  std::call_once(cache.once[corner], [&] {
+    const Vec3& normal = scene_.patches[leaf.patch].normal;
+    const Vec3 c = leaf.corners[corner];
+    const Vec3 towards_centre = corner_mean(leaf.corners, leaf.corner_count) - c;
+    const double distance = glm::length(towards_centre);
+    const Vec3 x = c + std::min(0.5 * distance, 1e-6 * scene_.size()) / distance * towards_centre;
+    cache.value[corner] = links_at(leaf, x, normal, true, true);
+  });
+  return cache.value[corner];
+}
+
+namespace {
+
+// The weights of a point of a leaf on its corners: barycentric on triangles, inverse bilinear on quads
+// (the leaf's own parameterisation, polygon_point), clamped to the leaf.
+std::array<double, 4> corner_weights(const Element& leaf, const Vec3& normal, const Vec3& x) {
+  const auto& c = leaf.corners;
+  if (leaf.corner_count == 3) {
+    const double whole = glm::dot(glm::cross(c[1] - c[0], c[2] - c[0]), normal);
+    double a = glm::dot(glm::cross(c[2] - c[1], x - c[1]), normal) / whole;
+    double b = glm::dot(glm::cross(c[0] - c[2], x - c[2]), normal) / whole;
+    a = std::clamp(a, 0.0, 1.0), b = std::clamp(b, 0.0, 1.0 - a);
+    return {a, b, 1 - a - b, 0};
+  }
+  // Newton's method on p(u, v) - x in the leaf's plane, from its centre.
+  double u = 0.5, v = 0.5;
+  for (int iteration = 0; iteration < 8; ++iteration) {
+    const Vec3 r = (1 - u) * (1 - v) * c[0] + u * (1 - v) * c[1] + u * v * c[2] + (1 - u) * v * c[3] - x;
+    const Vec3 du = (1 - v) * (c[1] - c[0]) + v * (c[2] - c[3]);
+    const Vec3 dv = (1 - u) * (c[3] - c[0]) + u * (c[2] - c[1]);
+    // Solve [du dv] (delta) = -r in the plane, by the normal equations of the 2 x 2 system.
+    const double a = glm::dot(du, du), b = glm::dot(du, dv), d = glm::dot(dv, dv);
+    const double det = a * d - b * b;
+    if (!(det > 0)) break;
+    const double ru = glm::dot(du, r), rv = glm::dot(dv, r);
+    const double step_u = (d * ru - b * rv) / det, step_v = (a * rv - b * ru) / det;
+    u = std::clamp(u - step_u, 0.0, 1.0), v = std::clamp(v - step_v, 0.0, 1.0);
+    if (std::abs(step_u) + std::abs(step_v) < 1e-12) break;
+  }
+  return {(1 - u) * (1 - v), u * (1 - v), u * v, (1 - u) * v};
+}
+
+}  // namespace
+
+Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const { return evaluate(patch, point_on_outline, true); }
+
+Rgb FinalGather::evaluate(int patch, const Vec3& point_on_outline, bool interpolate) const {
   const Patch& p = scene_.patches[patch];
   const Material& m = scene_.material_of(p);
   const Element& leaf = leaf_at(patch, point_on_outline);
@@ -272,21 +365,18 @@ Rgb FinalGather::at(int patch, const Vec3& point_on_outline) const {
   // A shaft holds the rays from its receiver's own points only: a probe off the surface traces as ever.
   const bool on_leaf = inside_margin(leaf, p.normal, point) >= 0 &&
                        std::abs(glm::dot(point - leaf.corners[0], p.normal)) <= kOnSurface * scene_.size();
-  Rgb gathered(0.0);
-  for (const Element* e = &leaf; e; e = e->parent) {
-    for (std::size_t i = gathered_begin_[e->index]; i < gathered_begin_[e->index + 1]; ++i) {
-      const GatheredSource& g = gathered_[i];
-      // Rays only where the link may be occluded: where its shaft holds a patch, toward emitters always,
-      // elsewhere where its samples saw a blocker.
-      const bool trace = g.traced && solved_.visibility && !(g.unoccluded && on_leaf) && (g.emitter || g.visible_fraction < 1);
-      const double f = form_factor(point, p.normal, *g.source);
-      if (f <= 0) continue;
-      // Untraced, the link's samples' visible fraction stands for the point's, taken over the part of
-      // the receiver that light can reach.
-      const double v = trace ? visible_fraction(point, p.normal, *g.source, g.emitter ? gather_rays_ : std::max(1, gather_rays_ / kIndirectRayDivisor))
-                             : g.unoccluded ? 1.0 : std::min(1.0, g.visible_fraction * solved_.spread[e->index]);
-      gathered += f * v * solved_.radiosity[g.source->index];
-    }
+  Rgb gathered = links_at(leaf, point, p.normal, on_leaf, false);
+  if (interpolate && on_leaf) {
+    // Links whose form factor alone varies are taken at the leaf's corners and interpolated: a lightmap
+    // has many texels a leaf, and every link at every texel was most of a bake.
+    // A vertex is its leaf's corner: weights a hair's breadth from it are dropped, not evaluated.
+    std::array<double, 4> w = corner_weights(leaf, p.normal, point_on_outline);
+    double kept = 0;
+    for (int i = 0; i < leaf.corner_count; ++i) kept += w[i] = w[i] > kNegligibleWeight ? w[i] : 0.0;
+    for (int i = 0; i < leaf.corner_count; ++i)
+      if (w[i] > 0) gathered += (w[i] / kept) * corner_light(leaf, i);
+  } else {
+    gathered += links_at(leaf, point, p.normal, on_leaf, true);
   }
   // Point form factors are exact: the leaf's form-factor correction belongs to the remainder alone.
   const Rgb b = m.emission + m.reflectance * gathered + radiosity_at(remainder_, patch, point);

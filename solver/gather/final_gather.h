@@ -14,6 +14,7 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "solver/hierarchy/element_tree.h"
@@ -61,7 +62,18 @@ class FinalGather {
     Vec3 centre;
     double radius_squared;  // of the smallest sphere about the centre holding the corners
   };
+  // Per leaf: the light of its corner links at each corner, computed once, by whichever thread first asks.
+  struct CornerLight {
+    std::once_flag once[4];
+    Rgb value[4];
+  };
   const Element& leaf_at(int patch, const Vec3& point) const;
+  // interpolate: links whose form factor alone varies come from the leaf's corners (the outputs); else
+  // every link at the point (the gather at the leaves).
+  Rgb evaluate(int patch, const Vec3& point, bool interpolate) const;
+  bool from_corners(const GatheredSource& g, const Element& leaf) const;
+  Rgb links_at(const Element& leaf, const Vec3& x, const Vec3& n, bool on_leaf, bool corner_links) const;
+  Rgb corner_light(const Element& leaf, int corner) const;
   double form_factor(const Vec3& x, const Vec3& n, const Element& source) const;
   void gather_leaves();
   double visible_fraction(const Vec3& x, const Vec3& n, const Element& source, int first_rays) const;
@@ -73,6 +85,7 @@ class FinalGather {
   std::vector<GatheredSource> gathered_;
   std::vector<SourceShape> shapes_;          // per Element::index
   std::size_t gathered_link_count_ = 0;
+  std::unique_ptr<CornerLight[]> corner_light_;  // per Element::index
   ConformingMesh remainder_;                 // R(x): what the links not gathered carry, reconstructed
   mutable std::atomic<std::uint64_t> rays_{0};
 };
