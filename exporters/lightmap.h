@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "solver/progress.h"
 #include "solver/solution.h"
 
 namespace penumbra {
@@ -53,10 +54,11 @@ LightmapAtlas build_lightmap_atlas(const Scene& scene, const LightmapOptions& op
 // Writes OUTDIR/lightmaps/<object>.exr for every object of the atlas: each covered texel is the
 // solution's radiosity_at at the texel's centre on the surface;
 // empty texels are dilated from their covered neighbours and the rest take the object's mean, so
-// bilinear lookups never pull in black. Throws NumericalError on a non-finite value and OutputError
-// when a file cannot be written.
+// bilinear lookups never pull in black. Reports its texel rows as phase "lightmaps" (progress may be
+// null). Throws NumericalError on a non-finite value, OutputError when a file cannot be written and
+// Interrupted once the user asked to stop.
 void write_lightmaps(const Solution& solution, const LightmapAtlas& atlas,
-                     const std::filesystem::path& output_dir);
+                     const std::filesystem::path& output_dir, ProgressObserver* progress = nullptr);
 
 // The scene again as OBJ with the atlas UVs as vt (OUTDIR/<scene>_lightmapped.obj, MTL alongside):
 // `o` per object with its lightmap named in a comment, `usemtl` per material, f v/vt. Materials are

@@ -108,7 +108,7 @@ int run_bake(const BakeOptions& o) {
       progress.warn(w);
       solution.stats.warnings.push_back(w);
     }
-    write_lightmaps(solution, *atlas, stage.dir());
+    write_lightmaps(solution, *atlas, stage.dir(), &progress);
     const std::string stem = std::filesystem::path(o.scene).stem().string();
     write_lightmapped_obj(scene, *atlas, stage.dir() / (stem + "_lightmapped.obj"));
   }

@@ -249,16 +249,17 @@ Solution solve_scene(const Scene& scene, const SolverSettings& given_settings, P
     SolvedHierarchy solved{std::move(refined.hierarchy), std::move(refined.links), std::move(refined.solve.radiosity),
                            std::move(refined.solve.leaf_scale), std::move(refined.solve.spread), std::move(refined.solve.cluster_irradiance),
                            std::move(visibility)};
-    solution.gather = std::make_shared<const FinalGather>(scene, std::move(solved), settings);
+    solution.gather = std::make_shared<const FinalGather>(scene, std::move(solved), settings, progress);
     stats.gathered_links = solution.gather->gathered_links();
     // Vertex colours are gathered too, so that every output shows the same values; at the position
     // as the mesh files store it (single precision), so that a probe there reads the same bits.
     ConformingMesh& mesh = solution.mesh;
+    PhaseCounter counter(progress, "vertices", mesh.positions.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mesh.positions.size(), 256), [&](const auto& range) {
       enable_flush_to_zero();
       for (std::size_t v = range.begin(); v != range.end(); ++v)
         mesh.radiosity[v] = solution.gather->at(mesh.vertex_patch[v], single_precision(mesh.positions[v]));
-      if (progress && progress->cancelled()) throw Interrupted();
+      counter.add(range.size());
     });
     stats.seconds.gather = seconds_since(gather_start);
   }

@@ -113,6 +113,24 @@ class CommandLine(unittest.TestCase):
             self.assertTrue(os.path.exists(os.path.join(out, "mesh.ply")))
             self.assertEqual(stats["visibility"]["rays"], 0)
 
+    def test_every_phase_reports_until_it_finishes(self):
+        # The gather at the leaves, the vertices and the lightmaps' texels are long on large scenes:
+        # each is a phase of its own whose last report is its whole total.
+        with tempfile.TemporaryDirectory() as d:
+            out = os.path.join(d, "out")
+            r = run("bake", example("cornell"), "-o", out, "--eps", "0.05", "--lightmaps", "--lightmap-res", "32",
+                    "--progress", "json")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            events = [json.loads(line) for line in r.stderr.splitlines()]
+            phases = [e["phase"] for e in events if e["event"] == "phase"]
+            for earlier, later in [("refine", "gather"), ("gather", "vertices"), ("vertices", "lightmaps")]:
+                self.assertLess(phases.index(earlier), phases.index(later), phases)
+            for phase in ["gather", "vertices", "lightmaps"]:
+                reports = [e for e in events if e["event"] == "progress" and e["phase"] == phase]
+                self.assertGreater(reports[-1]["total"], 0, phase)
+                self.assertEqual(reports[-1]["done"], reports[-1]["total"], phase)
+                self.assertTrue(all(a["done"] <= b["done"] for a, b in zip(reports, reports[1:])), phase)
+
     def test_stats_time_the_visibility_work(self):
         with tempfile.TemporaryDirectory() as d:
             out = os.path.join(d, "out")

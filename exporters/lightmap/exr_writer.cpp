@@ -59,7 +59,7 @@ void write_exr(const fs::path& file, const lightmaps::LightmapImage& image, cons
 
 }  // namespace
 
-void write_lightmaps(const Solution& solution, const LightmapAtlas& atlas, const fs::path& output_dir) {
+void write_lightmaps(const Solution& solution, const LightmapAtlas& atlas, const fs::path& output_dir, ProgressObserver* progress) {
   if (solution.scene == nullptr) throw NumericalError("solution has no scene");
   const Scene& scene = *solution.scene;
   if (atlas.patch_uv.size() != scene.patches.size()) {
@@ -72,9 +72,12 @@ void write_lightmaps(const Solution& solution, const LightmapAtlas& atlas, const
     throw OutputError(fmt::format("{}: cannot create the directory: {}", (output_dir / "lightmaps").string(),
                                   error.message()));
   }
+  std::size_t rows = 0;
+  for (const ObjectLightmap& lightmap : atlas.objects) rows += lightmap.height;
+  PhaseCounter counter(progress, "lightmaps", rows);
   for (const ObjectLightmap& lightmap : atlas.objects) {
     const std::string& name = scene.objects.at(lightmap.object).name;
-    lightmaps::LightmapImage image = lightmaps::render_object(solution, atlas, lightmap);
+    lightmaps::LightmapImage image = lightmaps::render_object(solution, atlas, lightmap, counter);
     Rgb mean = solution.object_mean_radiosity(lightmap.object);
     lightmaps::dilate(image, std::max(lightmap.gutter, lightmaps::kMinGutter) + 2, mean);
     write_exr(output_dir / lightmap.file, image, name);

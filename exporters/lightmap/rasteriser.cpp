@@ -44,7 +44,8 @@ bool texel_touches(const Triangle2& t, int x, int y) {
 
 }  // namespace
 
-LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas, const ObjectLightmap& lightmap) {
+LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas, const ObjectLightmap& lightmap,
+                            PhaseCounter& rows) {
   const Scene& scene = *solution.scene;
   const int width = lightmap.width, height = lightmap.height;
   const Vec2 image(width, height);
@@ -132,8 +133,8 @@ LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas
   result.texels.assign(texel_count, Rgb(0.0));
   result.covered.assign(texel_count, 0);
   // Each texel depends on nothing but the solution, so any split of the rows gives the same bits.
-  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& rows) {
-    for (int y = rows.begin(); y < rows.end(); ++y) {
+  tbb::parallel_for(tbb::blocked_range<int>(0, height), [&](const tbb::blocked_range<int>& block) {
+    for (int y = block.begin(); y < block.end(); ++y) {
       for (int x = 0; x < width; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * width + x;
         if (begin[i] == begin[i + 1]) continue;
@@ -141,6 +142,7 @@ LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas
         result.covered[i] = 1;
       }
     }
+    rows.add(block.size());
   });
   return result;
 }

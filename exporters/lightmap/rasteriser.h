@@ -15,10 +15,11 @@ struct LightmapImage {
   std::vector<std::uint8_t> covered;
 };
 
-// Every texel that one of the object's faces touches is the mean of the solution's radiosity_at
-// over a regular grid of samples across the texel, each read on the face under it (or the nearest
-// face touching the texel); other texels stay black and uncovered.
-LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas, const ObjectLightmap& lightmap);
+// Every texel that one of the object's faces touches is the solution's radiosity_at at the texel's
+// centre, read on the face under it (or at the nearest point of a face touching the texel); other
+// texels stay black and uncovered. Each finished row counts one unit of `rows`.
+LightmapImage render_object(const Solution& solution, const LightmapAtlas& atlas, const ObjectLightmap& lightmap,
+                            PhaseCounter& rows);
 
 // Fills the gutter ring by ring from the average of filled neighbours (rings past the gutter width
 // close the gap between two charts from both sides), then every texel still empty with `mean`.

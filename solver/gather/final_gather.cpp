@@ -50,7 +50,7 @@ double inside_margin(const Element& e, const Vec3& normal, const Vec3& point) {
 
 }  // namespace
 
-FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const SolverSettings& settings)
+FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const SolverSettings& settings, ProgressObserver* progress)
     : scene_(scene), solved_(std::move(solved)), gather_rays_(settings.gather_rays) {
   const Hierarchy& hierarchy = *solved_.hierarchy;
   const std::size_t element_count = solved_.radiosity.size();
@@ -154,7 +154,7 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   }
   patch_leaf_begin.push_back(leaves.size());
   remainder_ = build_conforming_mesh(scene_, leaves, patch_leaf_begin);
-  if (settings.leaf_gather == LeafGather::on) gather_leaves();
+  if (settings.leaf_gather == LeafGather::on) gather_leaves(progress);
   corner_light_ = std::make_unique<CornerLight[]>(element_count);
 }
 
@@ -162,7 +162,7 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
 // gather at its centre, and elements above take their leaves' uncovered-area mean, as the solve's
 // pull does. One step, not a solve: repeated, the values drift toward the centres' collocation
 // solution (the Cornell faces from 0.58% to 0.69% mean error in three), away from the leaves' means.
-void FinalGather::gather_leaves() {
+void FinalGather::gather_leaves(ProgressObserver* progress) {
   const Hierarchy& hierarchy = *solved_.hierarchy;
   std::vector<const Element*> reached;
   for (int p = 0; p < hierarchy.patch_count(); ++p)
@@ -171,9 +171,11 @@ void FinalGather::gather_leaves() {
       if (e.is_leaf() && solved_.spread[e.index] > 0 && e.uncovered >= 1) reached.push_back(&e);
     });
   std::vector<Rgb> gathered(reached.size());
+  PhaseCounter counter(progress, "gather", reached.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, reached.size(), 64), [&](const auto& range) {
     enable_flush_to_zero();
     for (std::size_t k = range.begin(); k != range.end(); ++k) gathered[k] = evaluate(reached[k]->patch, reached[k]->point(0.5, 0.5), false);
+    counter.add(range.size());
   });
   for (std::size_t k = 0; k < reached.size(); ++k) solved_.radiosity[reached[k]->index] = gathered[k];
   for (int p = 0; p < hierarchy.patch_count(); ++p) {

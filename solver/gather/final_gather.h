@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "solver/hierarchy/element_tree.h"
+#include "solver/progress.h"
 #include "solver/reconstruction/reconstruction.h"
 #include "solver/refinement/refinement.h"
 #include "solver/refinement/visibility.h"
@@ -38,7 +39,8 @@ struct SolvedHierarchy {
 
 class FinalGather {
  public:
-  FinalGather(const Scene& scene, SolvedHierarchy solved, const SolverSettings& settings);
+  // Reports the gather at the leaves as phase "gather" (progress may be null).
+  FinalGather(const Scene& scene, SolvedHierarchy solved, const SolverSettings& settings, ProgressObserver* progress);
 
   // Radiosity at a point of a patch; thread-safe, and the same bits whatever thread asks.
   Rgb at(int patch, const Vec3& point) const;
@@ -75,7 +77,7 @@ class FinalGather {
   Rgb links_at(const Element& leaf, const Vec3& x, const Vec3& n, bool on_leaf, bool corner_links) const;
   Rgb corner_light(const Element& leaf, int corner) const;
   double form_factor(const Vec3& x, const Vec3& n, const Element& source) const;
-  void gather_leaves();
+  void gather_leaves(ProgressObserver* progress);
   double visible_fraction(const Vec3& x, const Vec3& n, const Element& source, int first_rays) const;
 
   const Scene& scene_;

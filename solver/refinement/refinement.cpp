@@ -673,15 +673,12 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
         patches, max_pairs, budget_.max_bytes >> 20));
   pair_count_ = pairs.size() + cluster_links_.size();
   std::vector<std::vector<Link>> per_pair(pairs.size());
-  std::atomic<std::size_t> done{0};
+  PhaseCounter counter(progress_, "refine", pairs.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pairs.size(), 1), [&](const auto& range) {
     enable_flush_to_zero();
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
-      if (progress_ && progress_->cancelled()) throw Interrupted();
       refine(*pairs[i].first, *pairs[i].second, per_pair[i], true, nullptr);
-      const std::size_t finished = ++done;
-      if (progress_ && (finished % 64 == 0 || finished == pairs.size()))
-        progress_->update("refine", static_cast<double>(finished), static_cast<double>(pairs.size()));
+      counter.add(1);
     }
   });
   std::size_t total = 0;

@@ -124,7 +124,9 @@ TEST(Clusters, FarSquaresMatchTheExactFormFactor) {
     settings.clusters = clusters;
     const Solution s = solve_scene(scene, settings);
     const bool on = clusters == Clustering::on;
-    if (on) EXPECT_EQ(s.stats.links, 0u) << "one cluster link carries it all";
+    if (on) {
+      EXPECT_EQ(s.stats.links, 0u) << "one cluster link carries it all";
+    }
     EXPECT_NEAR(mean_radiosity(s, "receiver"), exact, 0.015 * exact) << "clusters " << on;
   }
 }

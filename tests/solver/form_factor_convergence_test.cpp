@@ -53,7 +53,9 @@ TEST(TouchingPatches, FormFactorsStayBounded) {
     for (const Leaf& leaf : s.leaves) {
       ASSERT_TRUE(std::isfinite(leaf.radiosity.r));
       // Floor Kd 0.5 under a wall of B = 1: B <= Kd * 1 * (sum of form factors <= 1), plus tolerance.
-      if (scene.objects[scene.patches[leaf.patch].object].name == "floor") EXPECT_LE(leaf.radiosity.r, 0.5 * 1.01) << oracle;
+      if (scene.objects[scene.patches[leaf.patch].object].name == "floor") {
+        EXPECT_LE(leaf.radiosity.r, 0.5 * 1.01) << oracle;
+      }
     }
   }
 }
