@@ -1,6 +1,8 @@
 // Analytic form factors against reference-data.md, the closed form, quadrature and Monte Carlo.
 #include "solver/refinement/form_factor.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -151,6 +153,55 @@ TEST(PointToPolygonFormFactor, UnitSquaresFromGaussLegendreMatchReferenceTable) 
   const std::vector<Vec3> opposite = {{0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
   EXPECT_NEAR(floor_to_polygon_form_factor(opposite), 0.199824895698, 1e-4 * 0.199824895698);
   EXPECT_NEAR(floor_to_polygon_form_factor(unit_wall()), 0.200043776075, 1e-4 * 0.200043776075);
+}
+
+// The closed form for a point under a corner of an a x b rectangle at height h, parallel to it.
+double corner_point_form_factor(double a, double b, double h) {
+  const double A = a / h, B = b / h, sa = std::sqrt(1 + A * A), sb = std::sqrt(1 + B * B);
+  return (A / sa * std::atan(B / sa) + B / sb * std::atan(A / sb)) / (2 * kPi);
+}
+
+std::array<Vec3, 4> corners_of(const std::vector<Vec3>& polygon) {
+  std::array<Vec3, 4> corners{};
+  for (std::size_t i = 0; i < polygon.size(); ++i) corners[i] = polygon[i];
+  return corners;
+}
+
+TEST(QuadratureFormFactor, CoaxialSquareMatchesTheClosedForm) {
+  // Four corner rectangles make the square; 3 and 5 units up are 4.2 and 7.1 of its radius.
+  for (double height : {3.0, 5.0}) {
+    const double exact = 4 * corner_point_form_factor(0.5, 0.5, height);
+    const double quadrature = quadrature_form_factor(Vec3(0.0), {0, 0, 1}, corners_of(coaxial_unit_square(height)), 4, {0, 0, -1});
+    EXPECT_NEAR(quadrature / exact, 1.0, 3e-5) << "height " << height;
+  }
+  EXPECT_NEAR(4 * corner_point_form_factor(0.5, 0.5, 1.0), 0.2394564705, 1e-10);  // reference-data.md
+}
+
+TEST(QuadratureFormFactor, AgreesWithLambertFromFourRadiiAtAnyOrientation) {
+  // A trapezoid (its bilinear map's Jacobian varies) and a scalene triangle, seen from random points
+  // at 4 to 10 bounding radii, in front of them, with random normals that keep them above the horizon.
+  const std::vector<std::vector<Vec3>> shapes = {{{-0.5, -0.4, 0}, {0.7, -0.4, 0}, {0.3, 0.5, 0}, {-0.4, 0.5, 0}},
+                                                 {{-0.5, -0.3, 0}, {0.6, -0.4, 0}, {0.1, 0.7, 0}}};
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  for (const auto& shape : shapes) {
+    Vec3 centre(0.0);
+    for (const Vec3& c : shape) centre += c / double(shape.size());
+    double radius = 0;
+    for (const Vec3& c : shape) radius = std::max(radius, glm::length(c - centre));
+    int checked = 0;
+    while (checked < 400) {
+      const Vec3 direction = glm::normalize(Vec3(normal(rng), normal(rng), normal(rng)));
+      const Vec3 n = glm::normalize(Vec3(normal(rng), normal(rng), normal(rng)));
+      const Vec3 x = centre + (4 + 6 * uniform(rng)) * radius * direction;
+      if (direction.z < 0.05 || glm::dot(n, centre - x) <= radius) continue;
+      const double lambert = point_to_polygon_form_factor(x, n, shape);
+      const double quadrature = quadrature_form_factor(x, n, corners_of(shape), static_cast<int>(shape.size()), {0, 0, 1});
+      ASSERT_NEAR(quadrature / lambert, 1.0, 3e-5) << shape.size() << " corners, x " << x.x << " " << x.y << " " << x.z;
+      ++checked;
+    }
+  }
 }
 
 TEST(ParallelRectanglesFormFactor, UnitSquaresMatchReferenceTable) {

@@ -22,6 +22,9 @@ constexpr double kOnSurface = 1e-6;
 // A source farther than this many times its radius is a point source to the gather: Lambert's exact
 // formula differs from the differential one by about (radius / distance)^2, here 0.16%.
 constexpr double kFarSourceRadii = 25;
+// Nearer, but farther than this many radii and wholly above the horizon, a source's form factor is
+// taken by quadrature of the kernel (quadrature_form_factor: within 0.003% of Lambert's formula).
+constexpr double kQuadratureSourceRadii = 4;
 // Toward a source that does not emit, the first round casts this many times fewer rays than toward an
 // emitter: reflected light is dimmer and its shadows softer (M4: the same floor error, 0.8 s sooner).
 constexpr int kIndirectRayDivisor = 4;
@@ -129,7 +132,7 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
       const Vec3 centre = corner_mean(e.corners, e.corner_count);
       double radius_squared = 0;
       for (int i = 0; i < e.corner_count; ++i) radius_squared = std::max(radius_squared, glm::dot(e.corners[i] - centre, e.corners[i] - centre));
-      shapes_[e.index] = {centre, radius_squared};
+      shapes_[e.index] = {centre, std::sqrt(radius_squared), radius_squared};
     });
 
   // Cluster links join far surfaces, whose light is smooth: it belongs to the remainder.
@@ -209,18 +212,28 @@ const Element& FinalGather::leaf_at(int patch, const Vec3& point) const {
   return *e;
 }
 
-// F(x -> s): Lambert's formula, or the differential one where s is far enough for it to agree (the
-// gather evaluates every link at every point: the exact formula's arc tangents would be most of its time).
+// F(x -> s): Lambert's formula, or quadrature or the differential formula where s is far enough for them
+// to agree (the gather evaluates every link at every point: the exact formula's arc tangents would be most
+// of its time).
 double FinalGather::form_factor(const Vec3& x, const Vec3& n, const Element& source) const {
   const SourceShape& shape = shapes_[source.index];
+  const Vec3& source_normal = scene_.patches[source.patch].normal;
   const Vec3 d = shape.centre - x;
+  // Behind the source's plane nothing arrives (Lambert's formula alone would count the source's back).
+  const double cos_there = -glm::dot(source_normal, d);
+  if (cos_there <= 0) return 0;
   const double distance_squared = glm::dot(d, d);
   if (distance_squared > kFarSourceRadii * kFarSourceRadii * shape.radius_squared) {
-    const double cos_here = glm::dot(n, d), cos_there = -glm::dot(scene_.patches[source.patch].normal, d);
-    if (cos_here <= 0 || cos_there <= 0) return 0;
+    const double cos_here = glm::dot(n, d);
+    if (cos_here <= 0) return 0;
     constexpr double kPi = 3.14159265358979323846;
     return cos_here * cos_there * source.area / (kPi * distance_squared * distance_squared);
   }
+  // A source wholly above the horizon needs no clipping.
+  const double height = glm::dot(n, d);
+  if (distance_squared > kQuadratureSourceRadii * kQuadratureSourceRadii * shape.radius_squared && height > 0 &&
+      height * height > shape.radius_squared)
+    return quadrature_form_factor(x, n, source.corners, source.corner_count, source_normal);
   return point_to_polygon_form_factor(x, n, source.corners, source.corner_count);
 }
 
@@ -267,7 +280,7 @@ bool FinalGather::from_corners(const GatheredSource& g, const Element& leaf) con
   const SourceShape& here = shapes_[leaf.index];
   const SourceShape& there = shapes_[g.source->index];
   const Vec3 gap = there.centre - here.centre;
-  const double reach = std::sqrt(here.radius_squared) + std::sqrt(there.radius_squared);
+  const double reach = here.radius + there.radius;
   return glm::dot(gap, gap) > kCornerSourceReach * kCornerSourceReach * reach * reach;
 }
 

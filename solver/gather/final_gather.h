@@ -62,7 +62,8 @@ class FinalGather {
   // Per element: what the form factor from a far point needs.
   struct SourceShape {
     Vec3 centre;
-    double radius_squared;  // of the smallest sphere about the centre holding the corners
+    double radius;          // of the smallest sphere about the centre holding the corners
+    double radius_squared;
   };
   // Per leaf: the light of its corner links at each corner, computed once, by whichever thread first asks.
   struct CornerLight {

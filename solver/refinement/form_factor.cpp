@@ -117,6 +117,46 @@ double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::arr
   return contour_form_factor(x, n, {corners.data(), static_cast<std::size_t>(corner_count)}, visible);
 }
 
+double quadrature_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec3, 4>& corners, int corner_count,
+                              const Vec3& element_normal) {
+  const auto kernel = [&](const Vec3& y) {
+    const Vec3 d = y - x;
+    const double r2 = glm::dot(d, d);
+    return std::max(glm::dot(n, d), 0.0) * std::max(-glm::dot(element_normal, d), 0.0) / (r2 * r2);
+  };
+  double sum = 0;
+  if (corner_count == 4) {
+    // Gauss-Legendre nodes and weights on [0, 1].
+    static constexpr double node[3] = {0.1127016653792583, 0.5, 0.8872983346207417};  // 1/2 -+ sqrt(3/20)
+    static constexpr double weight[3] = {5.0 / 18, 8.0 / 18, 5.0 / 18};
+    const auto& c = corners;
+    for (int i = 0; i < 3; ++i) {
+      const double u = node[i];
+      for (int j = 0; j < 3; ++j) {
+        const double v = node[j];
+        const Vec3 y = (1 - u) * (1 - v) * c[0] + u * (1 - v) * c[1] + u * v * c[2] + (1 - u) * v * c[3];
+        const Vec3 du = (1 - v) * (c[1] - c[0]) + v * (c[2] - c[3]);
+        const Vec3 dv = (1 - u) * (c[3] - c[0]) + u * (c[2] - c[1]);
+        // The map's Jacobian: du x dv lies along the planar element's normal.
+        sum += weight[i] * weight[j] * std::abs(glm::dot(glm::cross(du, dv), element_normal)) * kernel(y);
+      }
+    }
+  } else {
+    // Radon's rule: the centroid, and two orbits of three points (barycentric a, a, b).
+    // a = (6 -+ sqrt 15) / 21, b = 1 - 2a, w = (155 -+ sqrt 15) / 1200.
+    static constexpr double a1 = 0.10128650732345633, b1 = 0.7974269853530872, w1 = 0.12593918054482717;
+    static constexpr double a2 = 0.47014206410511505, b2 = 0.05971587178976981, w2 = 0.13239415278850616;
+    const auto& c = corners;
+    const auto orbit = [&](double a, double b) {
+      return kernel(b * c[0] + a * c[1] + a * c[2]) + kernel(a * c[0] + b * c[1] + a * c[2]) +
+             kernel(a * c[0] + a * c[1] + b * c[2]);
+    };
+    const double area = 0.5 * glm::length(glm::cross(c[1] - c[0], c[2] - c[0]));
+    sum = area * (0.225 * kernel((c[0] + c[1] + c[2]) / 3.0) + w1 * orbit(a1, b1) + w2 * orbit(a2, b2));
+  }
+  return std::clamp(sum / kPi, 0.0, 1.0);
+}
+
 double parallel_rectangles_form_factor(double a, double b, double c) {
   const double X = a / c;
   const double Y = b / c;

@@ -16,6 +16,14 @@ double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::vec
 // The same for a triangle or convex quad (an element's corners), without allocating.
 double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec3, 4>& corners, int corner_count);
 
+// The same for a triangle or convex quad lying wholly in front of x's tangent plane, with the element's
+// unit normal facing x, by quadrature of the kernel cos cos / (pi r^2): a 3 x 3 Gauss product rule on a
+// quad's bilinear map, Radon's 7-point rule (degree 5) on a triangle. It does not clip: the caller
+// checks the element is above the horizon. From 4 radii of the element's bounding sphere it is within
+// 0.003% of Lambert's formula at any orientation, and has no arc tangents.
+double quadrature_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec3, 4>& corners, int corner_count,
+                              const Vec3& element_normal);
+
 // Clips a convex or concave polygon to the half-space {p : dot(p - origin, normal) >= 0}
 // (Sutherland-Hodgman). May return fewer than 3 points.
 std::vector<Vec3> clip_polygon_to_half_space(const std::vector<Vec3>& polygon, const Vec3& origin,

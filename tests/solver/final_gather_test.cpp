@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "solver/refinement/form_factor.h"
 #include "study/exact_reference.h"
 #include "study/receiver_grid.h"
 #include "tests/solver/test_scenes.h"
@@ -111,6 +112,31 @@ TEST(FinalGather, FloorJustBesideABoxStandingOnItSeesTheLight) {
     worst = std::max(worst, std::abs(s.radiosity_at(0, x).r / exact - 1));
   }
   EXPECT_LT(worst, 0.01);
+}
+
+// A lamp standing above a grey floor, facing +x, its plane off the floor's dyadic split lines: the floor
+// behind that plane sees only the lamp's back and gets nothing, though the leaves that straddle it
+// link to the lamp; in front, the gathered light is Kd times Lambert's form factor (no other surface
+// adds light there). Lambert's formula alone counts the back as the front.
+TEST(FinalGather, FloorBehindALampsPlaneGetsNothingFromIt) {
+  Scene scene;
+  const int grey = scene.add_material(Material{"grey", Rgb(0.5), Rgb(0.0), 0});
+  const int lamp = scene.add_material(Material{"lamp", Rgb(0.0), Rgb(1.0), 0});
+  scene.add_polygon({{-1, 0, -1}, {-1, 0, 1}, {1, 0, 1}, {1, 0, -1}}, grey, scene.add_object("floor"));
+  const double plane = 0.0173;
+  const std::vector<Vec3> lamp_polygon = {{plane, 0.2, -0.2}, {plane, 0.6, -0.2}, {plane, 0.6, 0.2}, {plane, 0.2, 0.2}};
+  scene.add_polygon(lamp_polygon, lamp, scene.add_object("lamp"));
+  scene.update_bounds();
+  ASSERT_GT(glm::dot(scene.patches[1].normal, Vec3(1, 0, 0)), 0.99) << "the lamp faces +x";
+  const Solution s = solve_scene(scene, SolverSettings{});
+  for (int k = 0; k < 20; ++k) {
+    const double z = -0.9 + 1.8 * k / 19.0;
+    for (double x : {-0.9, -0.5, -0.1, plane - 0.002}) EXPECT_EQ(s.radiosity_at(0, Vec3(x, 0, z)).r, 0.0) << "behind, at " << x << ", " << z;
+    for (double x : {plane + 0.002, 0.1, 0.5, 0.9}) {
+      const double exact = 0.5 * point_to_polygon_form_factor(Vec3(x, 0, z), Vec3(0, 1, 0), lamp_polygon);
+      EXPECT_NEAR(s.radiosity_at(0, Vec3(x, 0, z)).r / exact, 1.0, 0.005) << "in front, at " << x << ", " << z;
+    }
+  }
 }
 
 }  // namespace
