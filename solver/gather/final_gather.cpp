@@ -223,12 +223,8 @@ double FinalGather::form_factor(const Vec3& x, const Vec3& n, const Element& sou
   const double cos_there = -glm::dot(source_normal, d);
   if (cos_there <= 0) return 0;
   const double distance_squared = glm::dot(d, d);
-  if (distance_squared > kFarSourceRadii * kFarSourceRadii * shape.radius_squared) {
-    const double cos_here = glm::dot(n, d);
-    if (cos_here <= 0) return 0;
-    constexpr double kPi = 3.14159265358979323846;
-    return cos_here * cos_there * source.area / (kPi * distance_squared * distance_squared);
-  }
+  if (distance_squared > kFarSourceRadii * kFarSourceRadii * shape.radius_squared)
+    return source.area * form_factor_kernel(x, n, shape.centre, source_normal);
   // A source wholly above the horizon needs no clipping.
   const double height = glm::dot(n, d);
   if (distance_squared > kQuadratureSourceRadii * kQuadratureSourceRadii * shape.radius_squared && height > 0 &&
@@ -259,7 +255,7 @@ double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element
       }
       solved_.visibility->visible(from, n, to, source.normal, count, visible);
       for (int i = 0; i < count; ++i) {
-        const double k = Refiner::kernel(x, n, to[i], source.normal);
+        const double k = form_factor_kernel(x, n, to[i], source.normal);
         weighted_total += k;
         if (visible[i]) weighted_visible += k, ++visible_count;
       }

@@ -119,11 +119,7 @@ double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::arr
 
 double quadrature_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec3, 4>& corners, int corner_count,
                               const Vec3& element_normal) {
-  const auto kernel = [&](const Vec3& y) {
-    const Vec3 d = y - x;
-    const double r2 = glm::dot(d, d);
-    return std::max(glm::dot(n, d), 0.0) * std::max(-glm::dot(element_normal, d), 0.0) / (r2 * r2);
-  };
+  const auto kernel = [&](const Vec3& y) { return form_factor_kernel(x, n, y, element_normal); };
   double sum = 0;
   if (corner_count == 4) {
     // Gauss-Legendre nodes and weights on [0, 1].
@@ -154,7 +150,7 @@ double quadrature_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec
     const double area = 0.5 * glm::length(glm::cross(c[1] - c[0], c[2] - c[0]));
     sum = area * (0.225 * kernel((c[0] + c[1] + c[2]) / 3.0) + w1 * orbit(a1, b1) + w2 * orbit(a2, b2));
   }
-  return std::clamp(sum / kPi, 0.0, 1.0);
+  return std::clamp(sum, 0.0, 1.0);
 }
 
 double parallel_rectangles_form_factor(double a, double b, double c) {

@@ -3,11 +3,23 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <vector>
 
 #include "solver/scene/scene.h"
 
 namespace penumbra {
+
+// The form factor's kernel k(x, y) = cos(theta_x) cos(theta_y) / (pi r^2) between two points with unit
+// normals, without visibility; 0 behind either surface.
+inline double form_factor_kernel(const Vec3& x, const Vec3& nx, const Vec3& y, const Vec3& ny) {
+  const Vec3 d = y - x;
+  const double r2 = glm::dot(d, d);
+  if (r2 <= 0) return 0;
+  const double cos_x = glm::dot(nx, d), cos_y = -glm::dot(ny, d);
+  if (cos_x <= 0 || cos_y <= 0) return 0;
+  return cos_x * cos_y / (M_PI * r2 * r2);
+}
 
 // Differential-area-to-polygon form factor by Lambert's contour formula, from point x with unit
 // normal n to the polygon (any winding, convex or not, planar). The polygon is first clipped to the
@@ -17,7 +29,7 @@ double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::vec
 double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec3, 4>& corners, int corner_count);
 
 // The same for a triangle or convex quad lying wholly in front of x's tangent plane, with the element's
-// unit normal facing x, by quadrature of the kernel cos cos / (pi r^2): a 3 x 3 Gauss product rule on a
+// unit normal facing x, by quadrature of form_factor_kernel: a 3 x 3 Gauss product rule on a
 // quad's bilinear map, Radon's 7-point rule (degree 5) on a triangle. It does not clip: the caller
 // checks the element is above the horizon. From 4 radii of the element's bounding sphere it is within
 // 0.003% of Lambert's formula at any orientation, and has no arc tangents.

@@ -200,15 +200,6 @@ Refiner::Refiner(Hierarchy& hierarchy, const EffectPlan& plan, const RefinementO
   element_count_ = static_cast<std::size_t>(hierarchy.patch_count());
 }
 
-double Refiner::kernel(const Vec3& x, const Vec3& nx, const Vec3& y, const Vec3& ny) {
-  const Vec3 d = y - x;
-  const double r2 = glm::dot(d, d);
-  if (r2 <= 0) return 0;
-  const double cos_x = glm::dot(nx, d), cos_y = -glm::dot(ny, d);
-  if (cos_x <= 0 || cos_y <= 0) return 0;
-  return cos_x * cos_y / (M_PI * r2 * r2);
-}
-
 std::size_t estimated_bake_bytes(std::size_t patches, std::size_t pairs, std::size_t elements, std::size_t links) {
   return kBytesFixed + patches * kBytesPerPatch + pairs * kBytesPerPair + elements * kBytesPerElement + links * kBytesPerLink;
 }
@@ -374,7 +365,7 @@ Refiner::CentreView Refiner::view_from_centre(const Element& from, const Vec3& f
   view.in_front = glm::dot(view.centre - to.corners[0], to_normal) > 0;
   if (!view.in_front) return view;
   double sampled_sum = 0;
-  for (const Vec3& y : to_points) sampled_sum += kernel(view.centre, from_normal, y, to_normal);
+  for (const Vec3& y : to_points) sampled_sum += form_factor_kernel(view.centre, from_normal, y, to_normal);
   view.sampled_mean = sampled_sum / static_cast<double>(to_points.size());
   const Vec3 to_centre = centroid(to);
   const double distance = glm::length(view.centre - to_centre) - bounding_radius(to, to_centre);
@@ -458,7 +449,7 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching, bool 
   KernelBounds bounds;
   bounds.k_min = HUGE_VAL;
   for (int i = 0; i < n; ++i) {
-    const double k = visible[i] ? kernel(v.receiver_points[i], pr.normal, v.source_points[i], ps.normal) : 0.0;
+    const double k = visible[i] ? form_factor_kernel(v.receiver_points[i], pr.normal, v.source_points[i], ps.normal) : 0.0;
     bounds.k_max = std::max(bounds.k_max, k);
     bounds.k_min = std::min(bounds.k_min, k);
     bounds.k_mean += k / n;
@@ -530,7 +521,7 @@ Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element&
         if (glm::dot(x[i] - s.corners[0], ps.normal) > 0) e.forward += point_to_polygon_form_factor(x[i], pr.normal, s.corners, s.corner_count);
         if (glm::dot(y[i] - r.corners[0], pr.normal) > 0) e.backward += point_to_polygon_form_factor(y[i], ps.normal, r.corners, r.corner_count);
       } else {
-        const double k = kernel(x[i], pr.normal, y[i], ps.normal);
+        const double k = form_factor_kernel(x[i], pr.normal, y[i], ps.normal);
         e.forward += k * s.area;
         e.backward += k * r.area;
       }

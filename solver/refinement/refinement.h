@@ -93,9 +93,6 @@ class Refiner {
   std::size_t weight_occluders() const;
   double min_area() const { return min_area_; }
 
-  // Kernel k(x,y) = cos(theta_x) cos(theta_y) / (pi r^2), without visibility; 0 behind either surface.
-  static double kernel(const Vec3& x, const Vec3& nx, const Vec3& y, const Vec3& ny);
-
  private:
   struct Verdicts;
   // From ends x and y down: cluster links where both are far enough apart, else the facing element
