@@ -28,7 +28,8 @@ endforeach()
 # Tests whose subject is another program (Blender, POV-Ray) or the accuracy of the numbers run their bakes
 # through code the rest of the suite runs too: scripts/sanitize.sh leaves them out (ctest -LE
 # unsanitized) and sanitizes one bake with every output instead.
-set_tests_properties(outputs_integration_test pov_precision_test cornell_faces_test cornell_direct_test m4_floor_test PROPERTIES LABELS unsanitized)
+set_tests_properties(outputs_integration_test pov_precision_test cornell_faces_test cornell_direct_test m4_floor_test tessellation_test
+                     PROPERTIES LABELS unsanitized)
 
 # --- Reference path tracer (tests/reference/) -----------------------------------------------------
 # Its tests, path_tracer_test and cornell_reference_test, are registered by the *_test.py glob above;

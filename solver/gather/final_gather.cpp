@@ -177,7 +177,8 @@ void FinalGather::gather_leaves(ProgressObserver* progress) {
   PhaseCounter counter(progress, "gather", reached.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, reached.size(), 64), [&](const auto& range) {
     enable_flush_to_zero();
-    for (std::size_t k = range.begin(); k != range.end(); ++k) gathered[k] = evaluate(reached[k]->patch, reached[k]->point(0.5, 0.5), false);
+    // At the centroid: a triangle's point(0.5, 0.5) is the midpoint of its edge c1-c2.
+    for (std::size_t k = range.begin(); k != range.end(); ++k) gathered[k] = evaluate(reached[k]->patch, corner_mean(reached[k]->corners, reached[k]->corner_count), false);
     counter.add(range.size());
   });
   for (std::size_t k = 0; k < reached.size(); ++k) solved_.radiosity[reached[k]->index] = gathered[k];

@@ -49,7 +49,7 @@ def main():
     if not abs(floor_f / exact - 1) < 1e-3:
         failures.append(f"the reference's floor form factor {floor_f} is not the exact {exact}")
     with tempfile.TemporaryDirectory() as work:
-        baked = baked_face_means(CLI, dimmed_copy(work))
+        baked = baked_face_means(CLI, dimmed_copy(work), sampling="cells")
     brightest = max(max(row["direct"]) for row in reference.values())
     for index, (name, mean) in enumerate(baked):
         if index not in reference:

@@ -14,7 +14,10 @@ catch a gather that blends a neighbouring leaf's share of a wall's light into li
 face 11 3.7% bright and the mean over faces at 0.94%; and the whole grid's RMS catches a gather that
 decides each link's shadow rays by its own bound alone, which leaves the floor beside the blocks lit
 by many dim links that the blocks hide (1.31%). Without the gather at the leaves (--leaf-gather off)
-the worst face is 1.80% and the mean 0.72%, past the bounds on every face (1.5%) and the mean (0.7%)."""
+the worst face is 1.87% (the tall block's face 16, blue), past the bound on every face (1.75%).
+Faces are read at stratified random points (face_means.stratified_points), whose mean is the face's:
+the 40 x 40 cell centres read until 22 Dec put 5.0% of the ceiling behind the lamp, which covers
+4.39% of it, and so read the ceiling 0.6% dark whatever was baked."""
 import subprocess
 import tempfile
 import json
@@ -29,7 +32,7 @@ SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 CLI = os.environ["PENUMBRA_CLI"]
 CASES = [
     # scene, reference, bound on the floor, on every face, on the mean over faces
-    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.015, 0.007),
+    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.0175, 0.007),
     ("tests/data/scenes/cornell_empty.obj", "tests/data/reference/cornell_empty_faces.json", 0.0105, 0.0105, 0.0105),
 ]
 

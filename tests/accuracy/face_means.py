@@ -43,25 +43,62 @@ def cell_centres(corners, n=40):
     return np.array(points)
 
 
-def baked_face_means(cli, scene, *options):
-    """Per face of the OBJ, in file order: (object name, mean RGB radiosity of `penumbra bake` with options)."""
+def stratified_points(corners, n, rng):
+    """One uniform random point in each cell of an n x n grid (quads, bilinear) or in each of n^2
+    sub-triangles (triangles), with each point's share of the face's area. Their weighted mean is an
+    unbiased estimate of the face's mean, where cell centres are not: the 40 x 40 centres put 5.0% of
+    the Cornell ceiling behind its lamp, which covers 4.39% of it."""
+    if len(corners) == 4:
+        j, i = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+        u = ((i.ravel() + rng.random(n * n)) / n)[:, None]
+        v = ((j.ravel() + rng.random(n * n)) / n)[:, None]
+        c = corners
+        points = (1 - u) * (1 - v) * c[0] + u * (1 - v) * c[1] + u * v * c[2] + (1 - u) * v * c[3]
+        along_u = (1 - v) * (c[1] - c[0]) + v * (c[2] - c[3])
+        along_v = (1 - u) * (c[3] - c[0]) + u * (c[2] - c[1])
+        weights = np.linalg.norm(np.cross(along_u, along_v), axis=1)  # the bilinear map's area element
+        return points, weights / weights.sum()
+    a, b, c = corners
+    cells = []
+    for i in range(n):
+        for j in range(n - i):
+            cells.append((a + (b - a) * i / n + (c - a) * j / n, (b - a) / n, (c - a) / n))
+            if i + j < n - 1:  # the inverted sub-triangle of the cell
+                cells.append((a + (b - a) * (i + 1) / n + (c - a) * (j + 1) / n, -(b - a) / n, -(c - a) / n))
+    origin, e1, e2 = (np.array(x) for x in zip(*cells))
+    s, t = rng.random(len(cells)), rng.random(len(cells))
+    fold = s + t > 1
+    s, t = np.where(fold, 1 - s, s), np.where(fold, 1 - t, t)
+    return origin + s[:, None] * e1 + t[:, None] * e2, np.full(len(cells), 1 / len(cells))
+
+
+def baked_face_means(cli, scene, *options, sampling="stratified"):
+    """Per face of the OBJ, in file order: (object name, mean RGB radiosity of `penumbra bake` with options),
+    over stratified random points (sampling="stratified", 100 x 100 a face: the face's mean) or at the
+    40 x 40 cell centres (sampling="cells": what direct_light.py integrates)."""
     vertices, faces = read_faces(scene)
-    rows, owner = [], []
+    rows, owner, weights = [], [], []
+    rng = np.random.default_rng(1)
     for index, (_, ids) in enumerate(faces):
         corners = vertices[ids]
         normal = np.cross(corners[1] - corners[0], corners[2] - corners[0])
         normal /= np.linalg.norm(normal)
-        points = cell_centres(corners)
+        if sampling == "cells":
+            points = cell_centres(corners)
+            share = np.full(len(points), 1 / len(points))
+        else:
+            points, share = stratified_points(corners, 100, rng)
         rows.append(np.hstack([points, np.tile(normal, (len(points), 1))]))
         owner += [index] * len(points)
-    owner = np.array(owner)
+        weights.append(share)
+    owner, weights = np.array(owner), np.concatenate(weights)
     with tempfile.TemporaryDirectory() as work:
         probes = os.path.join(work, "probes.csv")
         np.savetxt(probes, np.vstack(rows), delimiter=",", fmt="%.9g", header="x,y,z,nx,ny,nz", comments="")
         subprocess.run([cli, "bake", scene, "-o", os.path.join(work, "out"), "--probe", probes, "--progress", "plain",
                         *options], check=True, capture_output=True)
         values = np.loadtxt(os.path.join(work, "out", "probe.csv"), delimiter=",", skiprows=1)[:, 3:6]
-    return [(name, values[owner == index].mean(axis=0)) for index, (name, _) in enumerate(faces)]
+    return [(name, weights[owner == index] @ values[owner == index]) for index, (name, _) in enumerate(faces)]
 
 
 def baked_reference_grid(cli, source, reference_csv, *options):
