@@ -33,6 +33,16 @@ constexpr int kIndirectRayDivisor = 4;
 // the corners miss under 0.3% of it (Cornell, empty box: the same face means as every link per point;
 // at 4 radii its ceiling comes out 0.04% darker, at 2 0.2%).
 constexpr double kCornerSourceReach = 6;
+// A source nearer a point than kOpenSourceRadii times its radius is opened into its children, down
+// to its leaves, wherever their radiosity differs: the point sees its nearest part most, and F(x -> s)
+// times s's mean misses how light and kernel vary together over s (the top of a wall, dim where the
+// lamp grazes it, is most of what the ceiling beside it sees: there the empty box's ceiling read 12%
+// more, and within it 1-2% less, than rho times the mean of what its cosine rays meet). Out to
+// kWholeSourceRadii the two are blended, so that no output steps where a source opens.
+constexpr double kOpenSourceRadii = 4;
+constexpr double kWholeSourceRadii = 6;
+// Children whose radiosity differs from their parent's by less than this share of it leave it whole.
+constexpr double kOpenSourceVariation = 0.01;
 // A corner whose weight at a point is below this is left out (the point is its leaf's vertex or edge).
 constexpr double kNegligibleWeight = 1e-6;
 // Rays that decide whether a point of a partly buried leaf is itself buried (at most: the first that
@@ -157,8 +167,45 @@ FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const Solve
   }
   patch_leaf_begin.push_back(leaves.size());
   remainder_ = build_conforming_mesh(scene_, leaves, patch_leaf_begin);
-  if (settings.leaf_gather == LeafGather::on) gather_leaves(progress);
+  // The gather at the leaves opens near sources by the solve's values, the outputs by its own.
+  measure_source_variation();
+  if (settings.leaf_gather == LeafGather::on) {
+    gather_leaves(progress);
+    measure_source_variation();
+  }
   corner_light_ = std::make_unique<CornerLight[]>(element_count);
+}
+
+// Per element, how far its children's radiosity strays from its mean (relative, largest channel).
+void FinalGather::measure_source_variation() {
+  source_variation_.assign(solved_.radiosity.size(), 0.0f);
+  for (int p = 0; p < solved_.hierarchy->patch_count(); ++p)
+    for_each_element(solved_.hierarchy->root(p), [&](const Element& e) {
+      const Rgb& whole = solved_.radiosity[e.index];
+      const double scale = max_channel(whole);
+      if (e.is_leaf() || !(scale > 0)) return;
+      double variation = 0;
+      for (const auto& child : e.children) variation = std::max(variation, max_channel(glm::abs(solved_.radiosity[child->index] - whole)));
+      source_variation_[e.index] = static_cast<float>(variation / scale);
+    });
+}
+
+// F(x -> s) B_s, f being F(x -> s), with s opened into its children where x is near it and their
+// radiosity differs (kOpenSourceRadii, kWholeSourceRadii).
+Rgb FinalGather::source_light(const Vec3& x, const Vec3& n, const Element& source, double f, bool emitter) const {
+  const Rgb& b = solved_.radiosity[source.index];
+  if (emitter || source.is_leaf() || source_variation_[source.index] <= kOpenSourceVariation) return f * b;
+  const SourceShape& shape = shapes_[source.index];
+  const Vec3 d = shape.centre - x;
+  const double radii = std::sqrt(glm::dot(d, d) / shape.radius_squared);
+  if (radii >= kWholeSourceRadii) return f * b;
+  Rgb opened(0.0);
+  for (const auto& child : source.children) {
+    const double part = form_factor(x, n, *child);
+    if (part > 0) opened += source_light(x, n, *child, part, emitter);
+  }
+  const double whole_share = std::clamp((radii - kOpenSourceRadii) / (kWholeSourceRadii - kOpenSourceRadii), 0.0, 1.0);
+  return whole_share * f * b + (1 - whole_share) * opened;
 }
 
 // One Jacobi step of the gather at the leaves: every leaf light can reach, wholly uncovered, takes the
@@ -298,7 +345,7 @@ Rgb FinalGather::links_at(const Element& leaf, const Vec3& x, const Vec3& n, boo
       // the receiver that light can reach.
       const double v = trace ? visible_fraction(x, n, *g.source, g.emitter ? gather_rays_ : std::max(1, gather_rays_ / kIndirectRayDivisor))
                              : g.unoccluded ? 1.0 : std::min(1.0, g.visible_fraction * solved_.spread[e->index]);
-      gathered += f * v * solved_.radiosity[g.source->index];
+      gathered += v * source_light(x, n, *g.source, f, g.emitter);
     }
   }
   return gathered;

@@ -8,7 +8,8 @@
 // rays are traced, and along each element's links whose light may vary most over it (rho_r B_s times
 // the kernel's range (k_max - k_min) A_s, plus the unoccluded form factor where the link's samples saw
 // it partly blocked), until what the others may vary by, together, is within gather_eps of the largest
-// reflected radiosity; elsewhere it is the link's own samples' visible fraction.
+// reflected radiosity; elsewhere it is the link's own samples' visible fraction. A source near x is
+// taken as the sum over its children, down to its leaves, where their radiosity differs.
 #pragma once
 
 #include <atomic>
@@ -78,6 +79,8 @@ class FinalGather {
   Rgb links_at(const Element& leaf, const Vec3& x, const Vec3& n, bool on_leaf, bool corner_links) const;
   Rgb corner_light(const Element& leaf, int corner) const;
   double form_factor(const Vec3& x, const Vec3& n, const Element& source) const;
+  Rgb source_light(const Vec3& x, const Vec3& n, const Element& source, double f, bool emitter) const;
+  void measure_source_variation();
   void gather_leaves(ProgressObserver* progress);
   double visible_fraction(const Vec3& x, const Vec3& n, const Element& source, int first_rays) const;
 
@@ -90,6 +93,7 @@ class FinalGather {
   std::size_t gathered_link_count_ = 0;
   std::unique_ptr<CornerLight[]> corner_light_;  // per Element::index
   ConformingMesh remainder_;                 // R(x): what the links not gathered carry, reconstructed
+  std::vector<float> source_variation_;      // per Element::index: how far its children stray from its mean
   mutable std::atomic<std::uint64_t> rays_{0};
 };
 

@@ -14,7 +14,7 @@ catch a gather that blends a neighbouring leaf's share of a wall's light into li
 face 11 3.7% bright and the mean over faces at 0.94%; and the whole grid's RMS catches a gather that
 decides each link's shadow rays by its own bound alone, which leaves the floor beside the blocks lit
 by many dim links that the blocks hide (1.31%). Without the gather at the leaves (--leaf-gather off)
-the worst face is 1.87% (the tall block's face 16, blue), past the bound on every face (1.75%).
+the worst face is 1.96% (the tall block's face 16, blue), past the bound on every face (1.75%).
 Faces are read at stratified random points (face_means.stratified_points), whose mean is the face's:
 the 40 x 40 cell centres read until 22 Dec put 5.0% of the ceiling behind the lamp, which covers
 4.39% of it, and so read the ceiling 0.6% dark whatever was baked."""

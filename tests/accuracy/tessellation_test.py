@@ -4,10 +4,9 @@ triangles. Every face's mean (face_means.py, stratified points) must agree betwe
 BOUND per channel, the back wall's as the area-weighted mean of its triangles. Until 22 Dec the
 gather at the leaves read a triangle leaf at the midpoint of an edge (Element::point(0.5, 0.5)),
 not at its centre: the ceiling beside the triangles' back wall came out 1.5-2.2% darker than beside
-the quad's. 0.4-0.6% is left (22 Dec), on the ceiling: it sees the top of the back wall most, and
-the gather takes each source at its mean radiosity, which depends on how the wall is divided.
-Opening near sources into their children removes it, but makes outputs step by about 1% between
-leaves (docs/results.md), and is not landed."""
+the quad's. With the fix alone 0.4-0.6% was left on the ceiling, which sees the top of the back wall
+most while the gather took each source at its mean radiosity, which depends on how the wall is
+divided; near sources taken part by part (FinalGather::source_light) leave 0.3%."""
 import os
 import sys
 import tempfile
@@ -19,7 +18,7 @@ from face_means import baked_face_means, read_faces
 SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 CLI = os.environ["PENUMBRA_CLI"]
 SCENE = os.path.join(SOURCE, "tests/data/scenes/cornell_empty.obj")
-BOUND = 0.01
+BOUND = 0.005
 
 
 def triangulated_back_wall(work):
