@@ -38,9 +38,11 @@ constexpr double kCornerSourceReach = 6;
 // times s's mean misses how light and kernel vary together over s (the top of a wall, dim where the
 // lamp grazes it, is most of what the ceiling beside it sees: there the empty box's ceiling read 12%
 // more, and within it 1-2% less, than rho times the mean of what its cosine rays meet). Out to
-// kWholeSourceRadii the two are blended, so that no output steps where a source opens.
-constexpr double kOpenSourceRadii = 4;
-constexpr double kWholeSourceRadii = 6;
+// kWholeSourceRadii the two are blended, so that no output steps where a source opens. (At 4 and 6
+// radii the empty box's ceiling agrees with what it sees about 0.3% better, and the Cornell
+// lightmap bake takes 48 s instead of 37 s.)
+constexpr double kOpenSourceRadii = 3;
+constexpr double kWholeSourceRadii = 4.5;
 // Children whose radiosity differs from their parent's by less than this share of it leave it whole.
 constexpr double kOpenSourceVariation = 0.01;
 // A corner whose weight at a point is below this is left out (the point is its leaf's vertex or edge).
