@@ -125,16 +125,18 @@ double quadrature_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec
     // Gauss-Legendre nodes and weights on [0, 1].
     static constexpr double node[3] = {0.1127016653792583, 0.5, 0.8872983346207417};  // 1/2 -+ sqrt(3/20)
     static constexpr double weight[3] = {5.0 / 18, 8.0 / 18, 5.0 / 18};
+    // The bilinear map p(u, v) = c0 + u a + v b + u v t, whose Jacobian along the planar element's
+    // normal, n . (a + v t) x (b + u t), is linear in u and v (t x t = 0).
     const auto& c = corners;
+    const Vec3 a = c[1] - c[0], b = c[3] - c[0], t = c[2] - c[3] - c[1] + c[0];
+    const double j0 = glm::dot(glm::cross(a, b), element_normal);
+    const double ju = glm::dot(glm::cross(a, t), element_normal), jv = glm::dot(glm::cross(t, b), element_normal);
     for (int i = 0; i < 3; ++i) {
       const double u = node[i];
       for (int j = 0; j < 3; ++j) {
         const double v = node[j];
-        const Vec3 y = (1 - u) * (1 - v) * c[0] + u * (1 - v) * c[1] + u * v * c[2] + (1 - u) * v * c[3];
-        const Vec3 du = (1 - v) * (c[1] - c[0]) + v * (c[2] - c[3]);
-        const Vec3 dv = (1 - u) * (c[3] - c[0]) + u * (c[2] - c[1]);
-        // The map's Jacobian: du x dv lies along the planar element's normal.
-        sum += weight[i] * weight[j] * std::abs(glm::dot(glm::cross(du, dv), element_normal)) * kernel(y);
+        const Vec3 y = c[0] + u * a + v * b + (u * v) * t;
+        sum += weight[i] * weight[j] * std::abs(j0 + u * ju + v * jv) * kernel(y);
       }
     }
   } else {
