@@ -126,3 +126,13 @@ def grid_rms(cells, baked, chosen=None):
     valid = reference.max(axis=1) > 0
     chosen = valid if chosen is None else chosen & valid
     return float(np.sqrt((np.abs(baked - reference)[chosen].max(axis=1) ** 2).mean()) / reference[valid].max())
+
+
+def within(label, value, expected, bound):
+    """Prints value beside expected and their relative difference per channel; whether every channel
+    is within bound."""
+    error = value / expected - 1
+    ok = bool(np.all(np.abs(error) < bound))
+    print(f"{label}: {np.round(value, 4)} against {np.round(expected, 4)}: {np.round(100 * error, 2)}% "
+          f"(bound {100 * bound:g}%){'' if ok else '  FAILED'}")
+    return ok

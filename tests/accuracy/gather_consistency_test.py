@@ -16,6 +16,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "reference"))
 import path_tracer  # noqa: E402
+from face_means import within  # noqa: E402
 
 SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 CLI = os.environ["PENUMBRA_CLI"]
@@ -61,11 +62,7 @@ def main():
         seen[rows_of[k]] = values[start:start + rows_of[k].sum()]
         start += rows_of[k].sum()
         one_bounce = reflectance[k] * seen.mean(axis=0)
-        error = values[k] / one_bounce - 1
-        ok = np.all(np.abs(error) < BOUND)
-        failed |= not ok
-        print(f"ceiling at {point.tolist()}: {values[k].round(4)} against rho x what it sees {one_bounce.round(4)}: "
-              f"{np.round(100 * error, 2)}% (bound {100 * BOUND:g}%){'' if ok else '  FAILED'}")
+        failed |= not within(f"ceiling at {point.tolist()} against rho x what it sees", values[k], one_bounce, BOUND)
     print("failed" if failed else "passed")
     return 1 if failed else 0
 

@@ -13,7 +13,7 @@ import tempfile
 
 import numpy as np
 
-from face_means import baked_face_means, read_faces
+from face_means import baked_face_means, read_faces, within
 
 SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 CLI = os.environ["PENUMBRA_CLI"]
@@ -61,11 +61,7 @@ def main():
     for (name, quad), triangle in zip(quad_means, others):
         if not np.all(quad > 0):
             continue  # the light: Kd 0, its emission alone
-        error = triangle / quad - 1
-        ok = np.all(np.abs(error) < BOUND)
-        failed |= not ok
-        print(f"{name}: quad {quad.round(4)}, triangles {triangle.round(4)}: {np.round(100 * error, 2)}% "
-              f"(bound {100 * BOUND:g}%){'' if ok else '  FAILED'}")
+        failed |= not within(f"{name}, as triangles against as a quad", triangle, quad, BOUND)
     print("failed" if failed else "passed")
     return 1 if failed else 0
 
