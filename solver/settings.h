@@ -39,7 +39,7 @@ struct SolverSettings {
   std::size_t memory_budget_mb = 0;  // 0: resolve_memory_budget sets it from the machine
   Transport transport = Transport::independent;
   Reconstruction reconstruction = Reconstruction::gather;
-  double gather_eps = 0.02;
+  double gather_eps = 0.005;
   int gather_rays = 32;
   LeafGather leaf_gather = LeafGather::on;
   Clustering clusters = Clustering::on;

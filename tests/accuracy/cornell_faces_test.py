@@ -13,8 +13,10 @@ catch a gather that blends a neighbouring leaf's share of a wall's light into li
 (each wall's row off by up to 15% on average; 4.4% today), and which also left the short block's
 face 11 3.7% bright and the mean over faces at 0.94%; and the whole grid's RMS catches a gather that
 decides each link's shadow rays by its own bound alone, which leaves the floor beside the blocks lit
-by many dim links that the blocks hide (1.31%). Without the gather at the leaves (--leaf-gather off)
-the worst face is 1.96% (the tall block's face 16, blue), past the bound on every face (1.75%).
+by many dim links that the blocks hide (1.31%). The bound on every face is the issue's goal, 1%: it
+holds since --gather-eps became 0.005 (22 Dec: worst 0.70%, mean 0.34%); at 0.02 the worst face was
+the tall block's face 16 at -1.60% (blue), the mean 0.62%. Without the gather at the leaves
+(--leaf-gather off) the worst face is +2.19% (face 11) and the mean 0.72%.
 Faces are read at stratified random points (face_means.stratified_points), whose mean is the face's:
 the 40 x 40 cell centres read until 22 Dec put 5.0% of the ceiling behind the lamp, which covers
 4.39% of it, and so read the ceiling 0.6% dark whatever was baked."""
@@ -32,8 +34,8 @@ SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 CLI = os.environ["PENUMBRA_CLI"]
 CASES = [
     # scene, reference, bound on the floor, on every face, on the mean over faces
-    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.0175, 0.007),
-    ("tests/data/scenes/cornell_empty.obj", "tests/data/reference/cornell_empty_faces.json", 0.0105, 0.0105, 0.0105),
+    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.01, 0.005),
+    ("tests/data/scenes/cornell_empty.obj", "tests/data/reference/cornell_empty_faces.json", 0.008, 0.008, 0.008),
 ]
 
 
@@ -85,7 +87,7 @@ WALL_ROWS = [("red wall", lambda i, j: i == 0), ("green wall", lambda i, j: i ==
 WALL_MEAN_BOUND, WALL_RMS_BOUND = 0.05, 0.10
 # The whole grid: RMS over cells of each cell's worst channel, relative to the reference's maximum (the
 # study's report measure). 1.31% when each link's shadow rays were decided alone, by its own bound.
-GRID_RMS_BOUND = 0.0125
+GRID_RMS_BOUND = 0.01
 
 
 def floor_grid():
