@@ -199,8 +199,9 @@ Rgb FinalGather::source_light(const Vec3& x, const Vec3& n, const Element& sourc
   if (emitter || source.is_leaf() || source_variation_[source.index] <= kOpenSourceVariation) return f * b;
   const SourceShape& shape = shapes_[source.index];
   const Vec3 d = shape.centre - x;
-  const double radii = std::sqrt(glm::dot(d, d) / shape.radius_squared);
-  if (radii >= kWholeSourceRadii) return f * b;
+  const double distance_squared = glm::dot(d, d);
+  if (distance_squared >= kWholeSourceRadii * kWholeSourceRadii * shape.radius_squared) return f * b;
+  const double radii = std::sqrt(distance_squared / shape.radius_squared);
   Rgb opened(0.0);
   for (const auto& child : source.children) {
     const double part = form_factor(x, n, *child);

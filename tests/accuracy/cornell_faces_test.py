@@ -1,8 +1,8 @@
 """The Cornell box at the defaults against the independent path tracer (tests/reference/): each face's
 mean radiosity (face_means.py) against tests/data/reference/cornell_faces.json (0.3% standard error),
 and the same box without its blocks against cornell_empty_faces.json (0.2%), where the ceiling's light
-is all interreflection. The bounds are what the solver reaches today (the goal is 1%). Each is broken
-by one of two biases it once had: the samples' own mean (--transport mean, biased low by the samples
+is all interreflection. The bound on every face is the issue's goal, 1%; the others are what the solver
+reaches today. Each is broken by one of two biases it once had: the samples' own mean (--transport mean, biased low by the samples
 that accepted each link: floor 1.8%, worst 5.1%, mean 2.6%, empty box 2.8%), and form-factor sums
 capped at 1 in an open scene, which darkened every receiver that sees surfaces almost all round
 (mean 1.78%, empty box 1.19%). The mean is also broken without the weighting by uncovered share (1.06%: the

@@ -30,7 +30,7 @@ POINTS = np.array([
     [400, 548.8, 150],
 ])
 RAYS = 100_000
-BOUND = 0.02  # per channel; the estimate's standard error is 0.2-0.5%, the worst point 1.45% (22 Dec)
+BOUND = 0.02  # per channel; the estimate's standard error is 0.2-0.5%, the worst point 1.4% (22 Dec)
 
 
 def main():

@@ -59,8 +59,6 @@ def main():
     others[wall[0]] = merged
     failed = False
     for (name, quad), triangle in zip(quad_means, others):
-        if not np.all(quad > 0):
-            continue  # the light: Kd 0, its emission alone
         failed |= not within(f"{name}, as triangles against as a quad", triangle, quad, BOUND)
     print("failed" if failed else "passed")
     return 1 if failed else 0
