@@ -177,9 +177,10 @@ TEST(QuadratureFormFactor, CoaxialSquareMatchesTheClosedForm) {
   EXPECT_NEAR(4 * corner_point_form_factor(0.5, 0.5, 1.0), 0.2394564705, 1e-10);  // reference-data.md
 }
 
-TEST(QuadratureFormFactor, AgreesWithLambertFromFourRadiiAtAnyOrientation) {
-  // A trapezoid (its bilinear map's Jacobian varies) and a scalene triangle, seen from random points
-  // at 4 to 10 bounding radii, in front of them, with random normals that keep them above the horizon.
+// A trapezoid (its bilinear map's Jacobian varies) and a scalene triangle, seen from random points at
+// `nearest` to nearest + 6 bounding radii, in front of them, with random normals that keep them above
+// the horizon: the quadrature's ratio to Lambert's formula stays within `tolerance` of 1.
+void expect_quadrature_agrees_with_lambert(double nearest, QuadratureOrder order, double tolerance) {
   const std::vector<std::vector<Vec3>> shapes = {{{-0.5, -0.4, 0}, {0.7, -0.4, 0}, {0.3, 0.5, 0}, {-0.4, 0.5, 0}},
                                                  {{-0.5, -0.3, 0}, {0.6, -0.4, 0}, {0.1, 0.7, 0}}};
   std::mt19937_64 rng(7);
@@ -194,14 +195,22 @@ TEST(QuadratureFormFactor, AgreesWithLambertFromFourRadiiAtAnyOrientation) {
     while (checked < 400) {
       const Vec3 direction = glm::normalize(Vec3(normal(rng), normal(rng), normal(rng)));
       const Vec3 n = glm::normalize(Vec3(normal(rng), normal(rng), normal(rng)));
-      const Vec3 x = centre + (4 + 6 * uniform(rng)) * radius * direction;
+      const Vec3 x = centre + (nearest + 6 * uniform(rng)) * radius * direction;
       if (direction.z < 0.05 || glm::dot(n, centre - x) <= radius) continue;
       const double lambert = point_to_polygon_form_factor(x, n, shape);
-      const double quadrature = quadrature_form_factor(x, n, corners_of(shape), static_cast<int>(shape.size()), {0, 0, 1});
-      ASSERT_NEAR(quadrature / lambert, 1.0, 3e-5) << shape.size() << " corners, x " << x.x << " " << x.y << " " << x.z;
+      const double quadrature = quadrature_form_factor(x, n, corners_of(shape), static_cast<int>(shape.size()), {0, 0, 1}, order);
+      ASSERT_NEAR(quadrature / lambert, 1.0, tolerance) << shape.size() << " corners, x " << x.x << " " << x.y << " " << x.z;
       ++checked;
     }
   }
+}
+
+TEST(QuadratureFormFactor, AgreesWithLambertFromFourRadiiAtAnyOrientation) {
+  expect_quadrature_agrees_with_lambert(4, QuadratureOrder::near, 3e-5);
+}
+
+TEST(QuadratureFormFactor, FarRuleAgreesWithLambertFromEightRadii) {
+  expect_quadrature_agrees_with_lambert(8, QuadratureOrder::far, 1e-3);
 }
 
 TEST(ParallelRectanglesFormFactor, UnitSquaresMatchReferenceTable) {

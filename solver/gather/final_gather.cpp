@@ -25,6 +25,9 @@ constexpr double kFarSourceRadii = 25;
 // Nearer, but farther than this many radii and wholly above the horizon, a source's form factor is
 // taken by quadrature of the kernel (quadrature_form_factor: within 0.003% of Lambert's formula).
 constexpr double kQuadratureSourceRadii = 4;
+// From this many radii a coarser rule suffices (QuadratureOrder::far: within 0.1%, under the 0.16% of
+// the differential formula that takes over at kFarSourceRadii).
+constexpr double kFarQuadratureSourceRadii = 8;
 // Toward a source that does not emit, the first round casts this many times fewer rays than toward an
 // emitter: reflected light is dimmer and its shadows softer (M4: the same floor error, 0.8 s sooner).
 constexpr int kIndirectRayDivisor = 4;
@@ -280,7 +283,9 @@ double FinalGather::form_factor(const Vec3& x, const Vec3& n, const Element& sou
   const double height = glm::dot(n, d);
   if (distance_squared > kQuadratureSourceRadii * kQuadratureSourceRadii * shape.radius_squared && height > 0 &&
       height * height > shape.radius_squared)
-    return quadrature_form_factor(x, n, source.corners, source.corner_count, source_normal);
+    return quadrature_form_factor(x, n, source.corners, source.corner_count, source_normal,
+                                  distance_squared > kFarQuadratureSourceRadii * kFarQuadratureSourceRadii * shape.radius_squared
+                                      ? QuadratureOrder::far : QuadratureOrder::near);
   return point_to_polygon_form_factor(x, n, source.corners, source.corner_count);
 }
 
@@ -288,14 +293,43 @@ double FinalGather::form_factor(const Vec3& x, const Vec3& n, const Element& sou
 // rays toward it; four times as many rays where the first ones disagree. Every point aims at the same
 // points of s, so V changes only where a ray crosses a silhouette: smooth shadows, no grain, and no
 // jump between neighbouring points that link the same pieces of the emitter.
+namespace {
+
+// The stratified points of a source element that every point's rays aim at, two rounds of them: a pure
+// function of (key, patch, rays), kept per thread since consecutive points trace the same sources
+// (drawing them anew was a tenth of a bake).
+struct TargetPattern {
+  std::uint64_t key = 0;
+  int patch = -1, first_rays = 0;
+  std::vector<std::pair<double, double>> rounds[2];
+};
+
+const std::vector<std::pair<double, double>>& target_pattern(const Element& element, int first_rays, int round) {
+  constexpr std::size_t kSlots = 1024;
+  thread_local std::vector<TargetPattern> cache(kSlots);
+  TargetPattern& slot = cache[(element.key ^ (element.key >> 17) ^ static_cast<std::uint64_t>(element.patch) * 0x9E3779B1u) % kSlots];
+  if (slot.key != element.key || slot.patch != element.patch || slot.first_rays != first_rays) {
+    SampleRng rng(mix_seed(element.key, static_cast<std::uint64_t>(element.patch)));
+    slot.rounds[0] = stratified_unit_square(first_rays, rng);
+    slot.rounds[1] = stratified_unit_square(3 * first_rays, rng);
+    slot.key = element.key, slot.patch = element.patch, slot.first_rays = first_rays;
+  }
+  return slot.rounds[round];
+}
+
+}  // namespace
+
+// V(x, s): the share of the unoccluded kernel from source element s that reaches x, from first_rays stratified
+// rays toward it; four times as many rays where the first ones disagree. Every point aims at the same
+// points of s, so V changes only where a ray crosses a silhouette: smooth shadows, no grain, and no
+// jump between neighbouring points that link the same pieces of the emitter.
 double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element& element, int first_rays) const {
   const Patch& source = scene_.patches[element.patch];
-  SampleRng rng(mix_seed(element.key, static_cast<std::uint64_t>(element.patch)));
   double weighted_visible = 0, weighted_total = 0;
   int visible_count = 0, cast = 0;
   for (int round = 0; round < 2; ++round) {
-    const int n_rays = round == 0 ? first_rays : 3 * first_rays;
-    const auto uv = stratified_unit_square(n_rays, rng);
+    const auto& uv = target_pattern(element, first_rays, round);
+    const int n_rays = static_cast<int>(uv.size());
     for (int start = 0; start < n_rays; start += 16) {
       const int count = std::min(16, n_rays - start);
       Vec3 from[16], to[16];

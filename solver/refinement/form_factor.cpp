@@ -118,27 +118,39 @@ double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::arr
 }
 
 double quadrature_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec3, 4>& corners, int corner_count,
-                              const Vec3& element_normal) {
+                              const Vec3& element_normal, QuadratureOrder order) {
   const auto kernel = [&](const Vec3& y) { return form_factor_kernel(x, n, y, element_normal); };
+  const bool low = order == QuadratureOrder::far;
   double sum = 0;
   if (corner_count == 4) {
-    // Gauss-Legendre nodes and weights on [0, 1].
-    static constexpr double node[3] = {0.1127016653792583, 0.5, 0.8872983346207417};  // 1/2 -+ sqrt(3/20)
-    static constexpr double weight[3] = {5.0 / 18, 8.0 / 18, 5.0 / 18};
+    // Gauss-Legendre nodes and weights on [0, 1]: three points (1/2 -+ sqrt(3/20), 1/2), or two (1/2 -+ sqrt(1/12)).
+    static constexpr double node3[3] = {0.1127016653792583, 0.5, 0.8872983346207417};
+    static constexpr double weight3[3] = {5.0 / 18, 8.0 / 18, 5.0 / 18};
+    static constexpr double node2[2] = {0.21132486540518713, 0.7886751345948129};
+    static constexpr double weight2[2] = {0.5, 0.5};
+    const double* node = low ? node2 : node3;
+    const double* weight = low ? weight2 : weight3;
+    const int points = low ? 2 : 3;
     // The bilinear map p(u, v) = c0 + u a + v b + u v t, whose Jacobian along the planar element's
     // normal, n . (a + v t) x (b + u t), is linear in u and v (t x t = 0).
     const auto& c = corners;
     const Vec3 a = c[1] - c[0], b = c[3] - c[0], t = c[2] - c[3] - c[1] + c[0];
     const double j0 = glm::dot(glm::cross(a, b), element_normal);
     const double ju = glm::dot(glm::cross(a, t), element_normal), jv = glm::dot(glm::cross(t, b), element_normal);
-    for (int i = 0; i < 3; ++i) {
+    for (int i = 0; i < points; ++i) {
       const double u = node[i];
-      for (int j = 0; j < 3; ++j) {
+      for (int j = 0; j < points; ++j) {
         const double v = node[j];
         const Vec3 y = c[0] + u * a + v * b + (u * v) * t;
         sum += weight[i] * weight[j] * std::abs(j0 + u * ju + v * jv) * kernel(y);
       }
     }
+  } else if (low) {
+    // Three interior points (barycentric 2/3, 1/6, 1/6), degree 2.
+    const auto& c = corners;
+    const double area = 0.5 * glm::length(glm::cross(c[1] - c[0], c[2] - c[0]));
+    constexpr double a = 1.0 / 6, b = 2.0 / 3;
+    sum = area / 3 * (kernel(b * c[0] + a * c[1] + a * c[2]) + kernel(a * c[0] + b * c[1] + a * c[2]) + kernel(a * c[0] + a * c[1] + b * c[2]));
   } else {
     // Radon's rule: the centroid, and two orbits of three points (barycentric a, a, b).
     // a = (6 -+ sqrt 15) / 21, b = 1 - 2a, w = (155 -+ sqrt 15) / 1200.

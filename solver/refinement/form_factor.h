@@ -32,9 +32,11 @@ double point_to_polygon_form_factor(const Vec3& x, const Vec3& n, const std::arr
 // unit normal facing x, by quadrature of form_factor_kernel: a 3 x 3 Gauss product rule on a
 // quad's bilinear map, Radon's 7-point rule (degree 5) on a triangle. It does not clip: the caller
 // checks the element is above the horizon. From 4 radii of the element's bounding sphere it is within
-// 0.003% of Lambert's formula at any orientation, and has no arc tangents.
+// 0.003% of Lambert's formula at any orientation, and has no arc tangents. QuadratureOrder::far takes
+// a 2 x 2 product rule and a 3-point rule on triangles (degree 3 and 2): from 8 radii within 0.1%.
+enum class QuadratureOrder { near, far };
 double quadrature_form_factor(const Vec3& x, const Vec3& n, const std::array<Vec3, 4>& corners, int corner_count,
-                              const Vec3& element_normal);
+                              const Vec3& element_normal, QuadratureOrder order = QuadratureOrder::near);
 
 // Clips a convex or concave polygon to the half-space {p : dot(p - origin, normal) >= 0}
 // (Sutherland-Hodgman). May return fewer than 3 points.
