@@ -19,6 +19,11 @@ namespace penumbra {
 namespace {
 
 constexpr int kMaxDepth = 24;           // below this an element is ~1e-7 of its patch's side
+// Crossed receivers split for every source down to this many times the minimum area, not to it: the
+// final gather resolves the contact per point, and the leaves beside it serve as sources. (Cornell box
+// at Feps 0.01: 10 times, 778k links, faces within 0.71%, floor 0.68%; 1 time, 983k, 0.70%, 0.79%;
+// 64 times, 624k, 1.18%.)
+constexpr double kCrossedAreaFactor = 10;
 constexpr int kWeightPoints = 16;       // receiver points for the penumbra weight
 constexpr int kWeightRaysPerPoint = 16; // rays from each point to each emitter
 constexpr std::uint64_t kIndependentStream = 0x1DE9E;  // seeds the second draw of an accepted link
@@ -539,6 +544,8 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   const bool touching = may_touch && elements_touch(r, nr, s, ns, touch_tolerance_);
   const bool r_splittable = r.area > min_area_ && r.depth < kMaxDepth;
   const bool s_splittable = s.area > min_area_ && s.depth < kMaxDepth;
+  const bool r_cuttable = r.area > kCrossedAreaFactor * min_area_ && r.depth < kMaxDepth;
+  const bool s_cuttable = s.area > kCrossedAreaFactor * min_area_ && s.depth < kMaxDepth;
   // A pair searched from the root that neither element can split would pay a whole search (most often a
   // long one, across the scene) to spare one link's rays: it is traced.
   const bool searched = culls_shafts_ && (parent || r_splittable || s_splittable);
@@ -546,10 +553,10 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   const bool unoccluded = !visibility_ || (searched && shaft_search.nodes.empty());
   const Verdicts v = evaluate(r, s, touching, unoccluded);
   // Where a surface cuts through a receiver, light may reach one side of the cut and not the other,
-  // which samples cannot tell: such a receiver is split down to the minimum area (the source need
-  // not be), lest light leak under a box or into a table leg.
-  const bool r_cut = visibility_ && v.forward_carries && r_splittable && is_crossed(r);
-  const bool s_cut = visibility_ && v.backward_carries && s_splittable && is_crossed(s);
+  // which samples cannot tell: such a receiver is split down to kCrossedAreaFactor times the minimum
+  // area (the source need not be), lest light leak under a box or into a table leg.
+  const bool r_cut = visibility_ && v.forward_carries && r_cuttable && is_crossed(r);
+  const bool s_cut = visibility_ && v.backward_carries && s_cuttable && is_crossed(s);
   const bool resolved = v.worst() <= settings_.eps;
   Element* split = nullptr;
   if (!resolved && (r_splittable || s_splittable))

@@ -73,7 +73,8 @@ INSTANTIATE_TEST_SUITE_P(NearOne, ClosedFurnace,
 // final gather reads 1 at points under the box. Every point any surface sees has B = 1/(1-0.5) = 2,
 // up to the form factors' sampling error (11% at the room's corners at these coarse settings; the
 // box's open bottom leaves the scene unclosed, so no rescale makes it exact). A floor leaf across the
-// box's outline reads its uncovered part's radiosity (within 8%); without the weighting by uncovered share it
+// box's outline reads its uncovered part's radiosity within the same sampling error as any other leaf
+// (12.5%: such leaves are ten times the minimum area); without the weighting by uncovered share it
 // reads the mean over its whole area, buried part included (22% low).
 TEST(FurnaceWithABoxOnItsFloor, TheFloorUnderTheBoxReceivesNothing) {
   SceneBuilder b;
@@ -106,7 +107,7 @@ TEST(FurnaceWithABoxOnItsFloor, TheFloorUnderTheBoxReceivesNothing) {
   EXPECT_GT(buried_area, 0.5 * 0.4 * 0.4) << "the floor under the box is not refined";
   EXPECT_LT(worst_buried, 1e-9) << "a floor leaf under the box receives light";
   EXPECT_LT(worst_uncovered, 0.15);
-  EXPECT_LT(worst_straddling, 0.12) << "a floor leaf across the box's outline reads its whole area's mean";
+  EXPECT_LT(worst_straddling, 0.15) << "a floor leaf across the box's outline reads its whole area's mean";
   int floor_patch = 0;
   while (scene.patches[floor_patch].object != floor) ++floor_patch;
   for (const Vec3& x : {Vec3(0.5, 0, 0.5), Vec3(0.31, 0, 0.5), Vec3(0.5, 0, 0.69)})
