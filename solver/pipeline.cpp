@@ -67,7 +67,7 @@ Refined refine_and_solve(const Scene& scene, const SolverSettings& settings, con
                          const RefinementOracle& oracle, const VisibilityOracle* visibility, const ClusterTree* clusters,
                          ProgressObserver* progress, SolveStats& stats) {
   Refined out;
-  out.hierarchy = std::make_unique<Hierarchy>(scene);
+  out.hierarchy = std::make_unique<Hierarchy>(scene, settings.seed);
   // A budget beyond what bytes can count is no budget.
   const std::size_t budget_bytes = settings.memory_budget_mb > (SIZE_MAX >> 20) ? 0 : settings.memory_budget_mb << 20;
   RefinementBudget budget{settings.max_links, budget_bytes};

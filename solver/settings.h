@@ -44,6 +44,7 @@ struct SolverSettings {
   LeafGather leaf_gather = LeafGather::on;
   Clustering clusters = Clustering::on;
   ShaftCulling shaft_culling = ShaftCulling::on;
+  std::size_t seed = 0;
 };
 
 template <class Choice>
@@ -149,6 +150,9 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "surface) is found to hold no patch sees its source whole and casts no rays (Haines & Wallace 1994; each search "
        "has a budget, and pairs that cannot split are searched only under a pair that did); off: rays for every one, "
        "the brute force that tests compare against. Cluster links (--clusters) are not culled: each traces its --samples rays"},
+      {"seed", &S::seed,
+       "salt of every sampled draw (kernel samples, shadow rays); each seed gives the same bits on every run and thread "
+       "count, and another, equally valid draw: the spread of results over seeds is the bake's sampling error"},
   };
   return table;
 }

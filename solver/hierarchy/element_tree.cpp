@@ -54,13 +54,13 @@ bool Element::split() {
   return created;
 }
 
-Hierarchy::Hierarchy(const Scene& scene) : scene_(&scene) {
+Hierarchy::Hierarchy(const Scene& scene, std::uint64_t seed) : scene_(&scene) {
   roots_.reserve(scene.patches.size());
   for (std::size_t i = 0; i < scene.patches.size(); ++i) {
     const Patch& p = scene.patches[i];
     auto root = std::make_unique<Element>();
     root->patch = static_cast<int>(i);
-    root->key = (static_cast<std::uint64_t>(i) + 1) << 8;
+    root->key = ((static_cast<std::uint64_t>(i) + 1) << 8) ^ (seed * 0x9E3779B97F4A7C15ull);
     root->corner_count = p.corner_count;
     root->corners = p.corners;
     root->area = p.area;

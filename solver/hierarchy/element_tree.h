@@ -53,7 +53,8 @@ struct Element {
 
 class Hierarchy {
  public:
-  explicit Hierarchy(const Scene& scene);
+  // seed salts every element's key, and so every sample drawn from it (--seed).
+  explicit Hierarchy(const Scene& scene, std::uint64_t seed = 0);
   const Scene& scene() const { return *scene_; }
   Element& root(int patch) { return *roots_[patch]; }
   const Element& root(int patch) const { return *roots_[patch]; }
