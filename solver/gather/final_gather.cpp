@@ -289,10 +289,6 @@ double FinalGather::form_factor(const Vec3& x, const Vec3& n, const Element& sou
   return point_to_polygon_form_factor(x, n, source.corners, source.corner_count);
 }
 
-// V(x, s): the share of the unoccluded kernel from source element s that reaches x, from first_rays stratified
-// rays toward it; four times as many rays where the first ones disagree. Every point aims at the same
-// points of s, so V changes only where a ray crosses a silhouette: smooth shadows, no grain, and no
-// jump between neighbouring points that link the same pieces of the emitter.
 namespace {
 
 // The stratified points of a source element that every point's rays aim at, two rounds of them: a pure

@@ -791,7 +791,10 @@ float Refiner::cluster_visible_fraction(const ClusterLink& link) {
   if (!visibility_) return 1.0f;
   const ClusterTree& tree = *clusters_;
   const int n = settings_.samples;
-  const auto seed_of = [](const LinkEnd& end) { return end.element ? end.element->key : static_cast<std::uint64_t>(end.node); };
+  // Elements' keys carry --seed; a cluster node's index is salted with it here.
+  const auto seed_of = [&](const LinkEnd& end) {
+    return end.element ? end.element->key : static_cast<std::uint64_t>(end.node) ^ (settings_.seed * 0x9E3779B97F4A7C15ull);
+  };
   SampleRng rng(mix_seed(seed_of(link.a), seed_of(link.b) ^ (link.a.element ? 0xE1u : 0xC1u)));
   const auto pick_a = stratified_unit_square(n, rng);
   const auto pick_b = stratified_unit_square(n, rng);
