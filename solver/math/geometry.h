@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <utility>
 #include <vector>
 
 #include "solver/math/vec.h"
@@ -73,5 +75,29 @@ inline double segment_distance(const Vec3& p0, const Vec3& p1, const Vec3& q0, c
   }
   return glm::length((p0 + s * d1) - (q0 + t * d2));
 }
+
+// Uniform points of a convex polygon: a triangle of its fan chosen by area, then a point within it.
+class ConvexPolygonSampler {
+ public:
+  explicit ConvexPolygonSampler(std::vector<Vec3> polygon) : polygon_(std::move(polygon)) {
+    double total = 0;
+    for (std::size_t i = 1; i + 1 < polygon_.size(); ++i)
+      cumulative_.push_back(total += 0.5 * glm::length(glm::cross(polygon_[i] - polygon_[0], polygon_[i + 1] - polygon_[0])));
+    for (double& c : cumulative_) c /= total;
+  }
+  bool empty() const { return cumulative_.empty() || !(cumulative_.back() > 0); }
+  Vec3 at(double u, double v) const {
+    std::size_t k = 0;
+    while (k + 1 < cumulative_.size() && u >= cumulative_[k]) ++k;
+    const double low = k > 0 ? cumulative_[k - 1] : 0.0;
+    const double w = std::clamp((u - low) / std::max(cumulative_[k] - low, 1e-300), 0.0, 1.0);
+    const double root = std::sqrt(w);
+    return (1 - root) * polygon_[0] + root * (1 - v) * polygon_[k + 1] + root * v * polygon_[k + 2];
+  }
+
+ private:
+  std::vector<Vec3> polygon_;
+  std::vector<double> cumulative_;
+};
 
 }  // namespace penumbra

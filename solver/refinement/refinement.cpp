@@ -96,6 +96,18 @@ KernelBounds point_form_factor_samples(const std::vector<Vec3>& points, const Ve
   return k;
 }
 
+// Whether b reaches both in front of and behind the plane of a (normal na), beyond rounding.
+bool straddles(const Element& a, const Vec3& na, const Element& b) {
+  const double tolerance = 1e-9 * std::sqrt(std::max(a.area, b.area));
+  bool in_front = false, behind = false;
+  for (int i = 0; i < b.corner_count; ++i) {
+    const double height = glm::dot(b.corners[i] - a.corners[0], na);
+    in_front = in_front || height > tolerance;
+    behind = behind || height < -tolerance;
+  }
+  return in_front && behind;
+}
+
 // Whether a is smaller than b beyond rounding. Equal elements (the two sides of M2, a floor quarter and
 // a box side) must tie the same way at any scale, or the tree's shape would depend on the units.
 bool clearly_smaller(const Element& a, const Element& b) { return a.area < b.area * (1 - 1e-9); }
@@ -538,6 +550,61 @@ Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element&
   return e;
 }
 
+// Where one element reaches behind the other's plane, its samples land mostly where the other neither
+// sees nor lights it, and a bright sliver in front (the corner of a wall beside a box's face) can go
+// unseen by all of them, the link then carrying nothing. Each direction instead takes Lambert's formula
+// at the receiver's points, which clips the source to each point's horizon, times the share of rays
+// that arrive from them at points of the source's part in front of the receiver.
+Refiner::Estimate Refiner::straddling_estimate(const Element& r, const Element& s, bool unoccluded) {
+  const int n = settings_.samples;
+  const Patch& pr = scene_.patches[r.patch];
+  const Patch& ps = scene_.patches[s.patch];
+  SampleRng rng(mix_seed(mix_seed(std::min(r.key, s.key), std::max(r.key, s.key)), kIndependentStream));
+  const auto ruv = stratified_unit_square(n, rng);
+  const auto suv = stratified_unit_square(n, rng);
+  const auto front_of = [](const Element& e, const Element& other, const Vec3& other_normal) {
+    return ConvexPolygonSampler(clip_polygon_to_half_space({e.corners.begin(), e.corners.begin() + e.corner_count},
+                                                           other.corners[0], other_normal));
+  };
+  // One direction: `to` gathers from `from`, whose part in front of `to` is from_front.
+  const auto direction = [&](const Element& to, const Patch& to_patch, const std::vector<std::pair<double, double>>& to_uv,
+                             const Element& from, const Patch& from_patch, const std::vector<std::pair<double, double>>& from_uv,
+                             double& visible_fraction) {
+    const ConvexPolygonSampler from_front = front_of(from, to, to_patch.normal);
+    double lambert = 0;
+    int cast = 0, arrived = 0;
+    Vec3 x[16], y[16];
+    bool visible[16];
+    int batch = 0;
+    const auto trace = [&] {
+      if (batch == 0) return;
+      visibility_->visible(x, to_patch.normal, y, from_patch.normal, batch, visible);
+      rays_ += batch;
+      cast += batch;
+      arrived += static_cast<int>(std::count(visible, visible + batch, true));
+      batch = 0;
+    };
+    for (int i = 0; i < n; ++i) {
+      const Vec3 point = to.point(to_uv[i].first, to_uv[i].second);
+      if (glm::dot(point - from.corners[0], from_patch.normal) <= 0) continue;  // behind the source: nothing arrives
+      lambert += point_to_polygon_form_factor(point, to_patch.normal, from.corners, from.corner_count);
+      if (!visibility_ || unoccluded || from_front.empty()) continue;
+      x[batch] = point;
+      y[batch] = from_front.at(from_uv[i].first, from_uv[i].second);
+      if (++batch == 16) trace();
+    }
+    trace();
+    visible_fraction = cast > 0 ? static_cast<double>(arrived) / cast : 1.0;
+    return lambert / n * visible_fraction;
+  };
+  Estimate e;
+  double forward_visible = 1, backward_visible = 1;
+  e.forward = direction(r, pr, ruv, s, ps, suv, forward_visible);
+  e.backward = direction(s, ps, suv, r, pr, ruv, backward_visible);
+  e.visible_fraction = 0.5 * (forward_visible + backward_visible);
+  return e;
+}
+
 void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_touch, const ShaftSearch* parent) {
   const Vec3& nr = scene_.patches[r.patch].normal;
   const Vec3& ns = scene_.patches[s.patch].normal;
@@ -591,7 +658,11 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
   double backward = v.backward_carries ? v.backward.form_factor : 0.0;
   double visible_fraction = v.visible_fraction;
   if (settings_.transport == Transport::independent) {
-    const Estimate fresh = independent_estimate(r, s, touching || !resolved, unoccluded);
+    // A pair one of which reaches behind the other's plane takes its form factors from
+    // straddling_estimate; its visible fraction is averaged with the judging samples' like every link's
+    // (the fresh one alone put the short block's face toward the open front 1.3-1.5% bright, seeds 0-4).
+    const bool straddling = !touching && (straddles(r, nr, s) || straddles(s, ns, r));
+    const Estimate fresh = straddling ? straddling_estimate(r, s, unoccluded) : independent_estimate(r, s, touching || !resolved, unoccluded);
     forward = v.forward_carries ? fresh.forward : 0.0;
     backward = v.backward_carries ? fresh.backward : 0.0;
     visible_fraction = 0.5 * (visible_fraction + fresh.visible_fraction);

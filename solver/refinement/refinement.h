@@ -113,6 +113,8 @@ class Refiner {
     double visible_fraction = 1;
   };
   Estimate independent_estimate(const Element& r, const Element& s, bool peaked, bool unoccluded);
+  // The same for a pair one of which reaches behind the other's plane (straddles).
+  Estimate straddling_estimate(const Element& r, const Element& s, bool unoccluded);
   struct CentreView;
   CentreView view_from_centre(const Element& from, const Vec3& from_normal, const Element& to, const Vec3& to_normal,
                               const std::vector<Vec3>& to_points) const;

@@ -139,5 +139,30 @@ TEST(FinalGather, FloorBehindALampsPlaneGetsNothingFromIt) {
   }
 }
 
+// A grey square facing +x, and a lamp far wider than it in the plane z = 2 facing it, all but a sliver
+// 0.3 wide of which lies behind the square's plane: the square sees only that sliver (F about 0.004,
+// under Feps), and the lamp's samples mostly land behind. Refinement must not drop the link for it, as
+// it dropped the Cornell box's back wall from the tall block's side facing the red wall (where the
+// wall's sliver was most of the side's green and blue light).
+TEST(FinalGather, ReceiverSeesTheSliverOfALampMostlyBehindItsPlane) {
+  Scene scene;
+  const int grey = scene.add_material(Material{"grey", Rgb(0.5), Rgb(0.0), 0});
+  const int lamp = scene.add_material(Material{"lamp", Rgb(0.0), Rgb(1.0), 0});
+  scene.add_polygon({{0, 0, 0}, {0, 1, 0}, {0, 1, 1}, {0, 0, 1}}, grey, scene.add_object("square"));
+  scene.add_polygon({{-20, 0, 2}, {-20, 1, 2}, {0.3, 1, 2}, {0.3, 0, 2}}, lamp, scene.add_object("lamp"));
+  scene.update_bounds();
+  ASSERT_GT(glm::dot(scene.patches[0].normal, Vec3(1, 0, 0)), 0.99) << "the square faces +x";
+  ASSERT_GT(glm::dot(scene.patches[1].normal, Vec3(0, 0, -1)), 0.99) << "the lamp faces -z";
+  const std::vector<Vec3> sliver = {{0, 0, 2}, {0.3, 0, 2}, {0.3, 1, 2}, {0, 1, 2}};
+  const Solution s = solve_scene(scene, SolverSettings{});
+  for (double y : {0.1, 0.5, 0.9})
+    for (double z : {0.1, 0.5, 0.9}) {
+      const Vec3 x(0, y, z);
+      const double exact = 0.5 * point_to_polygon_form_factor(x + Vec3(1e-9, 0, 0), Vec3(1, 0, 0), sliver);
+      ASSERT_GT(exact, 0);
+      EXPECT_NEAR(s.radiosity_at(0, x).r / exact, 1.0, 0.01) << "at " << y << ", " << z;
+    }
+}
+
 }  // namespace
 }  // namespace penumbra
