@@ -17,8 +17,9 @@ by many dim links that the blocks hide (1.31%). The bound on every face is the i
 holds since --gather-eps became 0.005 (22 Dec: worst 0.70%, mean 0.34%; 0.71% and 0.37% since crossed
 receivers stop at ten times the minimum area); at 0.02 the worst face was the tall block's face 16 at
 -1.60% (blue), the mean 0.62%. Without the gather at the leaves (--leaf-gather off) the worst face is
-+2.19% (face 11) and the mean 0.72%. It holds for the default draw of the samples (--seed 0): two of
-seeds 1-4 put faces 15 or 16 at -1.8 to -1.9% (docs/results.md, "22 Dec, evening").
++2.19% (face 11) and the mean 0.72%. It holds for the default draw of the samples (--seed 0, worst
+0.70%, mean 0.39% since straddling pairs take Lambert's formula); of seeds 1-4 one puts face 15 at
+-1.18% (docs/results.md, "22 Dec, evening").
 Faces are read at stratified random points (face_means.stratified_points), whose mean is the face's:
 the 40 x 40 cell centres read until 22 Dec put 5.0% of the ceiling behind the lamp, which covers
 4.39% of it, and so read the ceiling 0.6% dark whatever was baked."""
