@@ -96,6 +96,14 @@ KernelBounds point_form_factor_samples(const std::vector<Vec3>& points, const Ve
   return k;
 }
 
+// The stratified points of an accepted link's second draw, receiver's and source's, seeded by the pair.
+std::pair<std::vector<std::pair<double, double>>, std::vector<std::pair<double, double>>> second_draw(const Element& r, const Element& s, int n) {
+  SampleRng rng(mix_seed(mix_seed(std::min(r.key, s.key), std::max(r.key, s.key)), kIndependentStream));
+  auto ruv = stratified_unit_square(n, rng);
+  auto suv = stratified_unit_square(n, rng);
+  return {std::move(ruv), std::move(suv)};
+}
+
 // Whether b reaches both in front of and behind the plane of a (normal na), beyond rounding.
 bool straddles(const Element& a, const Vec3& na, const Element& b) {
   const double tolerance = 1e-9 * std::sqrt(std::max(a.area, b.area));
@@ -512,9 +520,7 @@ Refiner::Estimate Refiner::independent_estimate(const Element& r, const Element&
   const int n = settings_.samples;
   const Patch& pr = scene_.patches[r.patch];
   const Patch& ps = scene_.patches[s.patch];
-  SampleRng rng(mix_seed(mix_seed(std::min(r.key, s.key), std::max(r.key, s.key)), kIndependentStream));
-  const auto ruv = stratified_unit_square(n, rng);
-  const auto suv = stratified_unit_square(n, rng);
+  const auto [ruv, suv] = second_draw(r, s, n);
   Estimate e;
   int seen = 0;
   for (int start = 0; start < n; start += 16) {
@@ -559,9 +565,7 @@ Refiner::Estimate Refiner::straddling_estimate(const Element& r, const Element& 
   const int n = settings_.samples;
   const Patch& pr = scene_.patches[r.patch];
   const Patch& ps = scene_.patches[s.patch];
-  SampleRng rng(mix_seed(mix_seed(std::min(r.key, s.key), std::max(r.key, s.key)), kIndependentStream));
-  const auto ruv = stratified_unit_square(n, rng);
-  const auto suv = stratified_unit_square(n, rng);
+  const auto [ruv, suv] = second_draw(r, s, n);
   const auto front_of = [](const Element& e, const Element& other, const Vec3& other_normal) {
     return ConvexPolygonSampler(clip_polygon_to_half_space({e.corners.begin(), e.corners.begin() + e.corner_count},
                                                            other.corners[0], other_normal));
