@@ -302,8 +302,11 @@ struct TargetPattern {
 
 const std::vector<std::pair<double, double>>& target_pattern(const Element& element, int first_rays, int round) {
   constexpr std::size_t kSlots = 1024;
+  // Larger patterns (--gather-rays above this) share one slot, so a thread's cache stays a few MiB.
+  constexpr int kCachedRays = 64;
   thread_local std::vector<TargetPattern> cache(kSlots);
-  TargetPattern& slot = cache[(element.key ^ (element.key >> 17) ^ static_cast<std::uint64_t>(element.patch) * 0x9E3779B1u) % kSlots];
+  const std::size_t index = first_rays > kCachedRays ? 0 : (element.key ^ (element.key >> 17) ^ static_cast<std::uint64_t>(element.patch) * 0x9E3779B1u) % kSlots;
+  TargetPattern& slot = cache[index];
   if (slot.key != element.key || slot.patch != element.patch || slot.first_rays != first_rays) {
     SampleRng rng(mix_seed(element.key, static_cast<std::uint64_t>(element.patch)));
     slot.rounds[0] = stratified_unit_square(first_rays, rng);

@@ -574,7 +574,8 @@ Refiner::Estimate Refiner::straddling_estimate(const Element& r, const Element& 
   const auto direction = [&](const Element& to, const Patch& to_patch, const std::vector<std::pair<double, double>>& to_uv,
                              const Element& from, const Patch& from_patch, const std::vector<std::pair<double, double>>& from_uv,
                              double& visible_fraction) {
-    const ConvexPolygonSampler from_front = front_of(from, to, to_patch.normal);
+    const bool cast_rays = visibility_ && !unoccluded;
+    const ConvexPolygonSampler from_front = cast_rays ? front_of(from, to, to_patch.normal) : ConvexPolygonSampler({});
     double lambert = 0;
     int cast = 0, arrived = 0;
     Vec3 x[16], y[16];
@@ -592,7 +593,7 @@ Refiner::Estimate Refiner::straddling_estimate(const Element& r, const Element& 
       const Vec3 point = to.point(to_uv[i].first, to_uv[i].second);
       if (glm::dot(point - from.corners[0], from_patch.normal) <= 0) continue;  // behind the source: nothing arrives
       lambert += point_to_polygon_form_factor(point, to_patch.normal, from.corners, from.corner_count);
-      if (!visibility_ || unoccluded || from_front.empty()) continue;
+      if (!cast_rays || from_front.empty()) continue;
       x[batch] = point;
       y[batch] = from_front.at(from_uv[i].first, from_uv[i].second);
       if (++batch == 16) trace();
