@@ -6,7 +6,7 @@ Prints every table as markdown on stdout (progress goes to stderr). Usage:
                               [--threads 2] [--tables 1,2,3,4,938]
 The seed's numbers are printed beside Penumbra's; docs/results.md discusses the differences.
 Every bake and study runs with the seed's settings (SEED_SETTINGS: each link carries its oracle's own
-estimate, TEB's midpoint, and outputs interpolate the leaves, with no final gather); --defaults runs
+estimate, TEB's midpoint, outputs interpolate the leaves with no final gather, and the penumbra weight multiplies every link); --defaults runs
 today's defaults instead.
 """
 import argparse
@@ -24,7 +24,7 @@ EPS_TABLE_1_2 = [0.005, 0.006, 0.007, 0.008, 0.009, 0.010]
 F_M1 = 0.199824895698  # exact, reference-data.md
 F_M2 = 0.200043776075
 RECEIVER_KD = 0.5  # m1's receiver and m2's floor
-SEED_SETTINGS = ["--transport", "midpoint", "--reconstruction", "smooth"]
+SEED_SETTINGS = ["--transport", "midpoint", "--reconstruction", "smooth", "--weighted-links", "all"]
 
 # Feps: (CEB links, TEB links, the reduction as the seed printed it)
 SEED_TABLE_1 = {0.005: (4096, 3796, "7.3%"), 0.006: (4096, 3196, "22.0%"), 0.007: (4096, 2956, "27.8%"),

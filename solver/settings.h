@@ -24,11 +24,13 @@ enum class LowerBound { sampled, zero };
 enum class Clustering { on, off };
 enum class ShaftCulling { on, off };
 enum class LeafGather { on, off };
+enum class WeightedLinks { emitters, all };
 
 struct SolverSettings {
   std::string oracle = "tebw";
   double eps = 0.01;
   double T = 45;
+  WeightedLinks weighted_links = WeightedLinks::all;
   int samples = 16;
   double min_area = 0;
   LowerBound lower_bound = LowerBound::sampled;
@@ -73,6 +75,10 @@ inline const std::vector<ChoiceName<LeafGather>>& choice_names(LeafGather) {
   static const std::vector<ChoiceName<LeafGather>> names{{LeafGather::on, "on"}, {LeafGather::off, "off"}};
   return names;
 }
+inline const std::vector<ChoiceName<WeightedLinks>>& choice_names(WeightedLinks) {
+  static const std::vector<ChoiceName<WeightedLinks>> names{{WeightedLinks::emitters, "emitters"}, {WeightedLinks::all, "all"}};
+  return names;
+}
 inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstruction) {
   static const std::vector<ChoiceName<Reconstruction>> names{{Reconstruction::gather, "gather"}, {Reconstruction::smooth, "smooth"}};
   return names;
@@ -81,7 +87,8 @@ inline const std::vector<ChoiceName<Reconstruction>>& choice_names(Reconstructio
 using SettingMember = std::variant<std::string SolverSettings::*, double SolverSettings::*, int SolverSettings::*,
                                    std::size_t SolverSettings::*, LowerBound SolverSettings::*, Transport SolverSettings::*,
                                    Reconstruction SolverSettings::*, Clustering SolverSettings::*,
-                                   ShaftCulling SolverSettings::*, LeafGather SolverSettings::*>;
+                                   ShaftCulling SolverSettings::*, LeafGather SolverSettings::*,
+                                   WeightedLinks SolverSettings::*>;
 
 struct SolverSettingRow {
   const char* name;      // the option is --name; stats.json's "settings" key is name
@@ -101,6 +108,12 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "with many links (a floor just under an emitter far larger than it) can be off by more: see docs/results.md, "
        "\"Hard cases\""},
       {"T", &S::T, "penumbra weight in W = T·V(1−V) + 1 (weighted oracles only)"},
+      {"weighted-links", &S::weighted_links,
+       "the links whose bound the penumbra weight multiplies (weighted oracles only): all = every link into the "
+       "receiver, as in the seed (default); emitters = only links from emitters, whose shadows the weight measures. "
+       "The Cornell box at --eps 0.005 with emitters: 241k links against 779k at the defaults, 1.1 s against 3.0 s, "
+       "every face within 1% of the path tracer over seeds 0-2, but a mean face error of 0.44-0.49% against 0.37-0.39%, "
+       "and a bigger scene's gather grows (docs/results.md)"},
       {"samples", &S::samples, "kernel sample pairs per link (stratified, fixed seed)"},
       {"min-area", &S::min_area, "smallest element area in scene units²; 0 means 1e-5 × the scene's total area"},
       {"lower-bound", &S::lower_bound,

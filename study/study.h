@@ -17,7 +17,7 @@ namespace penumbra {
 
 // The bake settings a study passes to every run (and its converged reference) alike: transport and
 // reconstruction let the seed's tables be re-run with the seed's midpoint and without the gather.
-inline const std::vector<std::string> kSharedBakeSettings{"samples", "lower-bound", "transport", "reconstruction", "threads"};
+inline const std::vector<std::string> kSharedBakeSettings{"samples", "lower-bound", "transport", "reconstruction", "weighted-links", "threads"};
 
 struct StudySettings {
   std::string scene;

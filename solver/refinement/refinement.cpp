@@ -437,7 +437,9 @@ Refiner::Verdicts Refiner::evaluate(Element& r, Element& s, bool touching, bool 
   // One direction of the link: `to` gathers from `from`.
   const auto judge = [&](Element& to, const Patch& to_patch, Element& from, KernelBounds bounds) {
     bounds.source_area = from.area;
-    bounds.receiver_weight = oracle_.weighted() ? weight_bound(to) : 1;
+    const bool weighted = oracle_.weighted() && (settings_.weighted_links == WeightedLinks::all ||
+                                                 scene_.material_of(scene_.patches[from.patch]).is_emitter());
+    bounds.receiver_weight = weighted ? weight_bound(to) : 1;
     bounds.source_brightness = brightness_of(from);
     bounds.receiver_reflectance = max_channel(scene_.material_of(to_patch).reflectance);
     OracleVerdict verdict = oracle_.judge(bounds);
