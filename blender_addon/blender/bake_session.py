@@ -96,7 +96,8 @@ class BakeSession:
         obj_path = os.path.join(self.job_directory, SCENE_FILE)
         self.written = scene_export.write_scene(extraction.scene, obj_path)
         options = penumbra_process.BakeOptions(
-            oracle=settings.oracle, eps=settings.eps, T=settings.T, samples=settings.samples,
+            oracle=settings.oracle, eps=settings.eps, T=settings.T, weighted_links=settings.weighted_links,
+            samples=settings.samples,
             vertex_colors=self.vertex_colors,
             lightmaps=self.lightmaps, lightmap_resolution=self.resolution, threads=settings.threads)
         os.makedirs(os.path.dirname(self.output_directory), exist_ok=True)

@@ -22,6 +22,7 @@ class RENDER_PT_penumbra(bpy.types.Panel):
         weighted = column.column()
         weighted.active = settings.oracle in ("cebw", "tebw")
         weighted.prop(settings, "T")
+        weighted.prop(settings, "weighted_links")
         column.prop(settings, "samples")
         column.separator()
         column.prop(settings, "target")

@@ -53,6 +53,7 @@ class BakeOptions:
     oracle: str = "tebw"
     eps: float = 0.01
     T: float = 45.0
+    weighted_links: str = "all"  # "emitters": the penumbra weight on the lamps' links alone (--weighted-links)
     samples: int = 16
     vertex_colors: bool = True
     lightmaps: bool = False
@@ -63,7 +64,7 @@ class BakeOptions:
 def bake_command(executable, obj_path, output_directory, options):
     command = [executable, "bake", obj_path, "-o", output_directory, "--progress", "json",
                "--oracle", options.oracle, "--eps", repr(options.eps), "--T", repr(options.T),
-               "--samples", str(options.samples),
+               "--weighted-links", options.weighted_links, "--samples", str(options.samples),
                "--threads", str(options.threads), "--exposure", repr(DISPLAY_EXPOSURE), "--pov"]
     if options.vertex_colors:
         command.append("--vertex-colors")

@@ -40,11 +40,11 @@ def floor_under_light(light_size=1.0, power=4.0, uvs=None, floor_name="My Floor"
     return scene
 
 
-def bake(scene, directory, *extra, resolution=None, eps=0.01):
+def bake(scene, directory, *extra, resolution=None, eps=0.01, oracle="ceb", weighted_links="all"):
     obj = os.path.join(directory, "scene.obj")
     written = scene_export.write_scene(scene, obj)
     out = os.path.join(directory, "out")
-    options = penumbra_process.BakeOptions(oracle="ceb", eps=eps, vertex_colors=True,
+    options = penumbra_process.BakeOptions(oracle=oracle, eps=eps, weighted_links=weighted_links, vertex_colors=True,
                                            lightmaps=resolution is not None,
                                            lightmap_resolution=resolution or 512, threads=2)
     process = penumbra_process.PenumbraProcess(penumbra_process.bake_command(CLI, obj, out, options) + list(extra))
@@ -146,6 +146,13 @@ class Baking(unittest.TestCase):
             exact = [0.5 * point_to_polygon(p, np.array([0, 0, 1.0]), light) for p in adaptive.positions]
             np.testing.assert_allclose(adaptive.radiosity, np.repeat(np.array(exact)[:, None], 3, axis=1),
                                        rtol=0.01)
+
+    def test_the_panels_weighted_links_reach_the_bake(self):
+        for choice in ("emitters", "all"):
+            with tempfile.TemporaryDirectory() as d:
+                process, code, out, _ = bake(floor_under_light(), d, oracle="tebw", weighted_links=choice)
+                self.assertEqual(code, 0, process.failure(code))
+                self.assertEqual(results.read_json(os.path.join(out, "stats.json"))["settings"]["weighted-links"], choice)
 
     def test_an_error_names_the_object_not_the_obj_line(self):
         scene = floor_under_light(floor_name="Broken one")
