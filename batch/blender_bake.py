@@ -19,7 +19,7 @@ import addon_utils
 import bpy
 
 ADDON = "penumbra"  # the package name the add-on's zip gives it
-SCALAR_SETTINGS = ("oracle", "eps", "T", "samples", "threads")  # batch/manifest.cpp, blend_setting_keys()
+SCALAR_SETTINGS = ("oracle", "eps", "T", "weighted_links", "samples", "threads")  # batch/manifest.cpp, blend_setting_keys()
 
 
 def arguments():

@@ -150,7 +150,7 @@ class ManifestReader {
 
 const std::vector<std::string>& blend_setting_keys() {
   // blender_addon/blender/properties.py, PenumbraSceneSettings; batch/blender_bake.py sets them.
-  static const std::vector<std::string> keys{"oracle", "eps", "T", "samples", "threads", "vertex_colors", "lightmaps", "lightmap_res"};
+  static const std::vector<std::string> keys{"oracle", "eps", "T", "weighted_links", "samples", "threads", "vertex_colors", "lightmaps", "lightmap_res"};
   return keys;
 }
 

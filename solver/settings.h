@@ -113,7 +113,7 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "receiver, as in the seed (default); emitters = only links from emitters, whose shadows the weight measures. "
        "The Cornell box at --eps 0.005 with emitters: 241k links against 779k at the defaults, 1.1 s against 3.0 s, "
        "every face within 1% of the path tracer over seeds 0-2, but a mean face error of 0.44-0.49% against 0.37-0.39%, "
-       "and a bigger scene's gather grows (docs/results.md)"},
+       "and a closed cube's energy 0.22% off at that Feps (docs/results.md)"},
       {"samples", &S::samples, "kernel sample pairs per link (stratified, fixed seed)"},
       {"min-area", &S::min_area, "smallest element area in scene units²; 0 means 1e-5 × the scene's total area"},
       {"lower-bound", &S::lower_bound,
