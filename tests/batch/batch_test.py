@@ -243,7 +243,8 @@ class Batch(unittest.TestCase):
             original_bytes = f.read()
         manifest = write_manifest(self.folder, "blend.json", {
             "output": "blend_out", "defaults": {"eps": 0.05},
-            "scenes": [{"name": "box_blend", "scene": "blend/box_on_floor.blend", "settings": {"vertex_colors": True}}]})
+            "scenes": [{"name": "box_blend", "scene": "blend/box_on_floor.blend",
+                        "settings": {"vertex_colors": True, "weighted_links": "emitters"}}]})
         run = batch(manifest)
         self.assertEqual(run.returncode, 0, run.stderr)
         baked = os.path.join(folder, "box_blend.baked.blend")
@@ -253,6 +254,8 @@ class Batch(unittest.TestCase):
         (scene,) = summary(os.path.join(self.folder, "blend_out"))["scenes"]
         self.assertEqual(scene["status"], "baked", scene["message"])
         self.assertIn("../blend/box_blend.baked.blend", scene["outputs"])
+        with open(os.path.join(self.folder, "blend_out", "box_blend", "stats.json")) as f:
+            self.assertEqual(json.load(f)["settings"]["weighted-links"], "emitters", "the panel's setting reached the bake")
         check = subprocess.run(["blender", "-b", "--factory-startup", "-noaudio", baked, "--python-expr",
                                 "import bpy, sys; sys.exit(0 if all('Penumbra' in o.data.color_attributes "
                                 "for o in bpy.data.objects if o.type == 'MESH') else 1)"],
