@@ -15,8 +15,9 @@
 
 namespace penumbra {
 
-// The bake settings a study passes to every run (and its converged reference) alike: transport and
-// reconstruction let the seed's tables be re-run with the seed's midpoint and without the gather.
+// The bake settings a study passes to every run (and its converged reference) alike: transport,
+// reconstruction and weighted-links let the seed's tables be re-run with the seed's midpoint, without
+// the gather and with every link weighted.
 inline const std::vector<std::string> kSharedBakeSettings{"samples", "lower-bound", "transport", "reconstruction", "weighted-links", "threads"};
 
 struct StudySettings {
