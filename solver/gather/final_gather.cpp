@@ -69,7 +69,7 @@ double inside_margin(const Element& e, const Vec3& normal, const Vec3& point) {
 }  // namespace
 
 FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const SolverSettings& settings, ProgressObserver* progress)
-    : scene_(scene), solved_(std::move(solved)), gather_rays_(settings.gather_rays) {
+    : scene_(scene), solved_(std::move(solved)), gather_rays_(settings.gather_rays), number_(next_number_++) {
   const Hierarchy& hierarchy = *solved_.hierarchy;
   const std::size_t element_count = solved_.radiosity.size();
   // The reference is the largest reflected radiosity: what texels show, not the lamp's own.
@@ -292,26 +292,30 @@ double FinalGather::form_factor(const Vec3& x, const Vec3& n, const Element& sou
 namespace {
 
 // The stratified points of a source element that every point's rays aim at, two rounds of them: a pure
-// function of (key, patch, rays), kept per thread since consecutive points trace the same sources
-// (drawing them anew was a tenth of a bake).
+// function of (gather, key, patch, rays), kept per thread since consecutive points trace the same
+// sources (drawing them anew was a tenth of a bake). The gather's number tells apart elements of
+// another scene, solved earlier in the process, that have the same key.
 struct TargetPattern {
-  std::uint64_t key = 0;
+  std::uint64_t gather = 0, key = 0;
   int patch = -1, first_rays = 0;
-  std::vector<std::pair<double, double>> rounds[2];
+  std::vector<Vec3> rounds[2];
 };
 
-const std::vector<std::pair<double, double>>& target_pattern(const Element& element, int first_rays, int round) {
+const std::vector<Vec3>& target_pattern(std::uint64_t gather, const Element& element, int first_rays, int round) {
   constexpr std::size_t kSlots = 1024;
   // Larger patterns (--gather-rays above this) share one slot, so a thread's cache stays a few MiB.
   constexpr int kCachedRays = 64;
   thread_local std::vector<TargetPattern> cache(kSlots);
   const std::size_t index = first_rays > kCachedRays ? 0 : (element.key ^ (element.key >> 17) ^ static_cast<std::uint64_t>(element.patch) * 0x9E3779B1u) % kSlots;
   TargetPattern& slot = cache[index];
-  if (slot.key != element.key || slot.patch != element.patch || slot.first_rays != first_rays) {
+  if (slot.gather != gather || slot.key != element.key || slot.patch != element.patch || slot.first_rays != first_rays) {
     SampleRng rng(mix_seed(element.key, static_cast<std::uint64_t>(element.patch)));
-    slot.rounds[0] = stratified_unit_square(first_rays, rng);
-    slot.rounds[1] = stratified_unit_square(3 * first_rays, rng);
-    slot.key = element.key, slot.patch = element.patch, slot.first_rays = first_rays;
+    const int rays[2] = {first_rays, 3 * first_rays};
+    for (int r = 0; r < 2; ++r) {
+      slot.rounds[r].clear();
+      for (const auto& [u, v] : stratified_unit_square(rays[r], rng)) slot.rounds[r].push_back(element.point(u, v));
+    }
+    slot.gather = gather, slot.key = element.key, slot.patch = element.patch, slot.first_rays = first_rays;
   }
   return slot.rounds[round];
 }
@@ -327,17 +331,13 @@ double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element
   double weighted_visible = 0, weighted_total = 0;
   int visible_count = 0, cast = 0;
   for (int round = 0; round < 2; ++round) {
-    const auto& uv = target_pattern(element, first_rays, round);
-    const int n_rays = static_cast<int>(uv.size());
+    const std::vector<Vec3>& targets = target_pattern(number_, element, first_rays, round);
+    const int n_rays = static_cast<int>(targets.size());
     for (int start = 0; start < n_rays; start += 16) {
       const int count = std::min(16, n_rays - start);
-      Vec3 from[16], to[16];
+      const Vec3* to = targets.data() + start;
       bool visible[16];
-      for (int i = 0; i < count; ++i) {
-        from[i] = x;
-        to[i] = element.point(uv[start + i].first, uv[start + i].second);
-      }
-      solved_.visibility->visible(from, n, to, source.normal, count, visible);
+      solved_.visibility->visible(x, n, to, source.normal, count, visible);
       for (int i = 0; i < count; ++i) {
         const double k = form_factor_kernel(x, n, to[i], source.normal);
         weighted_total += k;

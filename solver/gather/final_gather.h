@@ -87,6 +87,8 @@ class FinalGather {
   const Scene& scene_;
   SolvedHierarchy solved_;
   int gather_rays_;
+  std::uint64_t number_;                     // this gather's, unique in the process (its cached ray targets)
+  static inline std::atomic<std::uint64_t> next_number_{1};
   std::vector<std::size_t> gathered_begin_;  // gathered links into element e: [begin[e], begin[e+1])
   std::vector<GatheredSource> gathered_;
   std::vector<SourceShape> shapes_;          // per Element::index

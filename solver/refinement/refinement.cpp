@@ -313,16 +313,15 @@ double Refiner::weight_bound(Element& e) {
         if (!can_light(light, x, n, touch_tolerance_)) continue;
         if (whole < 0) whole = sees_emitter_whole(e, emitter);
         const auto targets_uv = stratified_unit_square(kWeightRaysPerPoint, rng);
-        Vec3 from[kWeightRaysPerPoint], to[kWeightRaysPerPoint];
+        Vec3 to[kWeightRaysPerPoint];
         bool visible[kWeightRaysPerPoint];
         for (int k = 0; k < kWeightRaysPerPoint; ++k) {
-          from[k] = x;
           const auto [a, b] = targets_uv[k];
           to[k] = polygon_point(light.corners, light.corner_count, a, b);
           visible[k] = true;
         }
         if (!whole) {
-          visibility_->visible(from, n, to, light.normal, kWeightRaysPerPoint, visible);
+          visibility_->visible(x, n, to, light.normal, kWeightRaysPerPoint, visible);
           rays_ += kWeightRaysPerPoint;
           traced = true;
         }

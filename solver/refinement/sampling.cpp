@@ -16,14 +16,20 @@ std::uint32_t below(std::uint32_t bound, SampleRng& rng) {
 std::vector<std::pair<double, double>> stratified_unit_square(int n, SampleRng& rng) {
   // Both coordinates permuted: the i-th points of two calls, paired as kernel samples, must not
   // share a row (that correlation biased occluded form factors by 3% on the Cornell floor). The
-  // permutations are built in place, row in .first and column in .second (small integers are exact).
+  // permutations are of small integers, on the stack for the usual counts (this runs for every link).
+  constexpr int kOnStack = 128;
+  std::uint32_t stack_rows[kOnStack], stack_columns[kOnStack];
+  std::vector<std::uint32_t> heap(n > kOnStack ? 2 * static_cast<std::size_t>(n) : 0);
+  std::uint32_t* rows = n > kOnStack ? heap.data() : stack_rows;
+  std::uint32_t* columns = n > kOnStack ? heap.data() + n : stack_columns;
+  for (int i = 0; i < n; ++i) rows[i] = columns[i] = static_cast<std::uint32_t>(i);
+  for (int i = n - 1; i > 0; --i) std::swap(rows[i], rows[below(i + 1, rng)]);
+  for (int i = n - 1; i > 0; --i) std::swap(columns[i], columns[below(i + 1, rng)]);
   std::vector<std::pair<double, double>> points(n);
-  for (int i = 0; i < n; ++i) points[i] = {i, i};
-  for (int i = n - 1; i > 0; --i) std::swap(points[i].first, points[below(i + 1, rng)].first);
-  for (int i = n - 1; i > 0; --i) std::swap(points[i].second, points[below(i + 1, rng)].second);
-  for (auto& [u, v] : points) {
-    u = (u + rng.uniform()) / n;
-    v = (v + rng.uniform()) / n;
+  for (int i = 0; i < n; ++i) {
+    const double u = rng.uniform();
+    const double v = rng.uniform();
+    points[i] = {(rows[i] + u) / n, (columns[i] + v) / n};
   }
   return points;
 }

@@ -45,9 +45,11 @@ struct Packet {
   alignas(64) int valid[16];
 };
 
-// Up to 16 segments as one packet; normal i of a side is normals[i * normal_stride].
-void fill_packet(const Vec3& centre, double size, const Vec3* from, const Vec3* from_normals, const Vec3* to,
+// Up to 16 segments as one packet; normal i of a side is normals[i * normal_stride], and segment i
+// starts at from[i * from_stride] (0: every segment from one point, lifted once).
+void fill_packet(const Vec3& centre, double size, const Vec3* from, int from_stride, const Vec3* from_normals, const Vec3* to,
                  const Vec3* to_normals, int normal_stride, int count, Packet& packet) {
+  const Vec3 common_origin = in_scene_frame(from[0], centre, size) + kOffset * from_normals[0];
   RTCRay16& rays = packet.rays;
   for (int i = 0; i < 16; ++i) {
     packet.valid[i] = i < count ? -1 : 0;
@@ -61,7 +63,8 @@ void fill_packet(const Vec3& centre, double size, const Vec3* from, const Vec3* 
       rays.mask[i] = rays.id[i] = rays.flags[i] = 0;
       continue;
     }
-    const Vec3 origin = in_scene_frame(from[i], centre, size) + kOffset * from_normals[i * normal_stride];
+    const Vec3 origin = from_stride == 0 ? common_origin
+                                         : in_scene_frame(from[i], centre, size) + kOffset * from_normals[i * normal_stride];
     const Vec3 target = in_scene_frame(to[i], centre, size) + kOffset * to_normals[i * normal_stride];
     const Vec3 direction = target - origin;
     const double length = glm::length(direction);
@@ -91,10 +94,21 @@ RTCIntersectContext occlusion_context() {
 
 }  // namespace
 
+// One traced call in this many is timed and the time scaled up: two clock reads per packet were 4% of
+// a bake, and the calls a thread makes are many and alike enough for the sample to stand for them.
+constexpr std::uint64_t kTimedCallStride = 16;
+
 struct VisibilityOracle::ThreadWork {
   struct Counts {
     std::uint64_t rays = 0;
-    Clock::duration traced{0};
+    std::uint64_t calls = 0, timed_calls = 0;
+    Clock::duration traced{0};  // by the timed calls alone
+    bool time_next() {
+      const bool timed = calls++ % kTimedCallStride == 0;
+      timed_calls += timed;
+      return timed;
+    }
+    void add(Clock::time_point start) { traced += Clock::now() - start; }
   };
   // A key per oracle: local() is one thread-specific lookup, with no lock and no shared cache line.
   tbb::enumerable_thread_specific<Counts, tbb::cache_aligned_allocator<Counts>, tbb::ets_key_per_instance> per_thread;
@@ -157,29 +171,37 @@ VisibilityOracle::~VisibilityOracle() {
 
 void VisibilityOracle::visible(const Vec3* from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal,
                                int count, bool* visible) const {
-  trace(from, &from_normal, to, &to_normal, 0, count, visible);
+  trace(from, 1, &from_normal, to, &to_normal, 0, count, visible);
+}
+
+void VisibilityOracle::visible(const Vec3& from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal,
+                               int count, bool* visible) const {
+  trace(&from, 0, &from_normal, to, &to_normal, 0, count, visible);
 }
 
 void VisibilityOracle::visible(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
                                int count, bool* visible) const {
-  trace(from, from_normals, to, to_normals, 1, count, visible);
+  trace(from, 1, from_normals, to, to_normals, 1, count, visible);
 }
 
-void VisibilityOracle::trace(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
-                             int normal_stride, int count, bool* visible) const {
-  const Clock::time_point start = Clock::now();
+void VisibilityOracle::trace(const Vec3* from, int from_stride, const Vec3* from_normals, const Vec3* to,
+                             const Vec3* to_normals, int normal_stride, int count, bool* visible) const {
+  ThreadWork::Counts& counts = work_->per_thread.local();
+  const bool timed = counts.time_next();
+  const Clock::time_point start = timed ? Clock::now() : Clock::time_point{};
   alignas(64) Packet packet;
-  fill_packet(centre_, size_, from, from_normals, to, to_normals, normal_stride, count, packet);
+  fill_packet(centre_, size_, from, from_stride, from_normals, to, to_normals, normal_stride, count, packet);
   RTCIntersectContext context = occlusion_context();
   rtcOccluded16(packet.valid, scene_, &context, &packet.rays);
   for (int i = 0; i < count; ++i) visible[i] = packet.rays.tfar[i] >= 0;
-  ThreadWork::Counts& counts = work_->per_thread.local();
-  counts.traced += Clock::now() - start;
+  if (timed) counts.add(start);
   counts.rays += static_cast<std::uint64_t>(count);
 }
 
 bool VisibilityOracle::reaches_front_or_escapes(const Vec3& from, const Vec3& from_normal, const Vec3& direction) const {
-  const Clock::time_point start = Clock::now();
+  ThreadWork::Counts& counts = work_->per_thread.local();
+  const bool timed = counts.time_next();
+  const Clock::time_point start = timed ? Clock::now() : Clock::time_point{};
   const Vec3 origin = in_scene_frame(from, centre_, size_) + kOffset * from_normal;
   RTCRayHit hit{};
   hit.ray.org_x = static_cast<float>(origin.x);
@@ -195,8 +217,7 @@ bool VisibilityOracle::reaches_front_or_escapes(const Vec3& from, const Vec3& fr
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   rtcIntersect1(scene_, &context, &hit);
-  ThreadWork::Counts& counts = work_->per_thread.local();
-  counts.traced += Clock::now() - start;
+  if (timed) counts.add(start);
   ++counts.rays;
   return hit.hit.geomID == RTC_INVALID_GEOMETRY_ID || glm::dot(triangle_normals_[hit.hit.primID], direction) < 0;
 }
@@ -205,12 +226,12 @@ double VisibilityOracle::lift() const { return kOffset * size_; }
 
 VisibilityWork VisibilityOracle::work() const {
   VisibilityWork total;
-  Clock::duration traced{0};
   for (const ThreadWork::Counts& counts : work_->per_thread) {
     total.rays += counts.rays;
-    traced += counts.traced;
+    if (counts.timed_calls > 0)
+      total.thread_seconds += std::chrono::duration<double>(counts.traced).count() * static_cast<double>(counts.calls) /
+                              static_cast<double>(counts.timed_calls);
   }
-  total.thread_seconds = std::chrono::duration<double>(traced).count();
   return total;
 }
 
@@ -219,7 +240,7 @@ TracedSeconds VisibilityOracle::trace_plain(OcclusionCall call, const Vec3* from
   std::vector<Packet> packets((count + 15) / 16);
   for (std::size_t p = 0; p < packets.size(); ++p) {
     const std::size_t first = 16 * p;
-    fill_packet(centre_, size_, from + first, from_normals + first, to + first, to_normals + first, 1,
+    fill_packet(centre_, size_, from + first, 1, from_normals + first, to + first, to_normals + first, 1,
                 static_cast<int>(std::min<std::size_t>(16, count - first)), packets[p]);
   }
   RTCIntersectContext context = occlusion_context();

@@ -41,13 +41,16 @@ class VisibilityOracle {
   // are lifted off their surfaces along the given normals by a distance relative to the scene's size.
   void visible(const Vec3* from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal,
                int count, bool* visible) const;
+  // The same for segments that all start at one point.
+  void visible(const Vec3& from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal, int count,
+               bool* visible) const;
   // The same with a normal per segment, for segments between unrelated surfaces (bench-rays --random).
   void visible(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
                int count, bool* visible) const;
   // Whether the ray from `from` (lifted off its surface along from_normal) in `direction` first meets
   // the front of a surface, or nothing: false where it meets a back face, the inside of a solid.
   bool reaches_front_or_escapes(const Vec3& from, const Vec3& from_normal, const Vec3& direction) const;
-  // What visible() has traced so far, over every thread; each call is timed (two clock reads per packet).
+  // What visible() has traced so far, over every thread; the seconds from every 16th call, scaled up.
   VisibilityWork work() const;
   // How far end points are lifted off their surfaces, in scene units: what a shaft must hold.
   double lift() const;
@@ -59,11 +62,11 @@ class VisibilityOracle {
                      const Vec3* to_normals, std::size_t count, bool* visible) const;
 
  private:
-  // normal_stride 0: one normal for every segment; 1: one each.
-  void trace(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals, int normal_stride,
-             int count, bool* visible) const;
+  // from_stride 0: every segment from from[0]; normal_stride 0: one normal for every segment; 1: one each.
+  void trace(const Vec3* from, int from_stride, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
+             int normal_stride, int count, bool* visible) const;
 
-  struct ThreadWork;  // per-thread counters: timing every packet adds no contention between tracing threads
+  struct ThreadWork;  // per-thread counters: timing adds no contention between tracing threads
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
   // Embree traces in float. Rays and triangles are handed over in the scene's own frame (centred on
