@@ -29,7 +29,7 @@ endforeach()
 # through code the rest of the suite runs too: scripts/sanitize.sh leaves them out (ctest -LE
 # unsanitized) and sanitizes one bake with every output instead.
 set_tests_properties(outputs_integration_test pov_precision_test cornell_faces_test cornell_direct_test m4_floor_test tessellation_test
-                     weighted_links_test
+                     weighted_links_test cube_output_test
                      PROPERTIES LABELS unsanitized)
 
 # --- Reference path tracer (tests/reference/) -----------------------------------------------------

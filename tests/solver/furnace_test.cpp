@@ -3,6 +3,7 @@
 // values from the exact form factors. The stopping rule must get there for rho near one.
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <memory>
 
 #include "solver/hierarchy/element_tree.h"
@@ -64,33 +65,42 @@ INSTANTIATE_TEST_SUITE_P(Reference, CubeLitFromTop,
 // tests/reference/path_tracer_test.py's cube_face_means_by_collocation at 36 x 36 squares a face
 // (at 12 and 24 squares it is within 0.12% of these), and against energy conservation, sum of (B - E) over
 // the six unit faces = 1 / (1/rho - 1) = 1 for rho = 0.5. Both with the closed scene's rescale of every
-// leaf's form factors to 1 and without it, where the form factors as refined decide alone.
+// leaf's form factors to 1 and without it, where the form factors as refined decide alone, at seeds 0-3.
 constexpr double kCubeTop = 1.10428, kCubeBottom = 0.17125, kCubeSide = 0.18112;
 
 TEST(CubeLitFromTopAtTheDefaults, MatchesTheContinuousFaceMeansWithAndWithoutTheRescale) {
   const Scene scene = load_example("cube_top_emitter");
-  const SolverSettings settings;
-  const auto oracle = make_refinement_oracle(settings.oracle);
-  EffectPlan plan = plan_effects(scene, oracle->weighted());
-  ASSERT_TRUE(plan.closed_environment);
-  ASSERT_FALSE(plan.trace_visibility);
-  Hierarchy hierarchy(scene);
-  Refiner refiner(hierarchy, plan, *oracle, settings, nullptr, nullptr);
-  const std::vector<double> brightness = {1, 0, 0, 0, 0, 0};
-  const std::vector<Link> links = refiner.refine_all(brightness);
-  const double continuous[6] = {kCubeTop, kCubeBottom, kCubeSide, kCubeSide, kCubeSide, kCubeSide};
-  for (const bool rescaled : {true, false}) {
-    plan.closed_environment = rescaled;
-    const SolveResult solved = solve_radiosity(hierarchy, links, plan, settings, nullptr);
-    double reflected = 0;
-    for (int p = 0; p < hierarchy.patch_count(); ++p) {
-      const double b = solved.radiosity[hierarchy.root(p).index].r;
-      reflected += b - scene.material_of(scene.patches[p]).emission.r;
-      EXPECT_NEAR(b, continuous[p], 0.01 * continuous[p]) << "face " << p << (rescaled ? ", rescaled" : ", as refined");
+  for (std::uint64_t seed = 0; seed < 4; ++seed) {
+    SolverSettings settings;
+    settings.seed = seed;
+    const auto oracle = make_refinement_oracle(settings.oracle);
+    EffectPlan plan = plan_effects(scene, oracle->weighted());
+    ASSERT_TRUE(plan.closed_environment);
+    ASSERT_FALSE(plan.trace_visibility);
+    Hierarchy hierarchy(scene, settings.seed);
+    Refiner refiner(hierarchy, plan, *oracle, settings, nullptr, nullptr);
+    const std::vector<double> brightness = {1, 0, 0, 0, 0, 0};
+    const std::vector<Link> links = refiner.refine_all(brightness);
+    const double continuous[6] = {kCubeTop, kCubeBottom, kCubeSide, kCubeSide, kCubeSide, kCubeSide};
+    for (const bool rescaled : {true, false}) {
+      plan.closed_environment = rescaled;
+      const SolveResult solved = solve_radiosity(hierarchy, links, plan, settings, nullptr);
+      // A leaf's form factors are its links' means over their receivers, which sum to 0.8-1.25 a leaf,
+      // highest along the lit edges, where the light is too: as refined, the faces stray by up to
+      // 1.5% and the energy runs up to 0.7% high (24 Dec, seeds 0-3; at seed 0 alone, 0.6% and 0.03%).
+      // Rescaled, every leaf's sum is 1 (faces within 0.7%) at the cost of reciprocity (energy within
+      // 0.26%). The outputs gather every link's exact form factor at each point: cube_output_test
+      // holds them to 0.5% and 2e-3.
+      const double face_bound = rescaled ? 0.01 : 0.02, energy_bound = rescaled ? 5e-3 : 1e-2;
+      double reflected = 0;
+      for (int p = 0; p < hierarchy.patch_count(); ++p) {
+        const double b = solved.radiosity[hierarchy.root(p).index].r;
+        reflected += b - scene.material_of(scene.patches[p]).emission.r;
+        EXPECT_NEAR(b, continuous[p], face_bound * continuous[p])
+            << "face " << p << (rescaled ? ", rescaled" : ", as refined") << ", seed " << seed;
+      }
+      EXPECT_NEAR(reflected, 1.0, energy_bound) << (rescaled ? "rescaled" : "as refined") << ", seed " << seed;
     }
-    // Rescaling each leaf's row of form factors to 1 gives up reciprocity, and with it exact
-    // conservation (0.26% measured); as refined, the estimates keep it (0.03%).
-    EXPECT_NEAR(reflected, 1.0, rescaled ? 5e-3 : 1e-3) << (rescaled ? "rescaled" : "as refined");
   }
 }
 
