@@ -28,9 +28,9 @@ enum class WeightedLinks { emitters, all };
 
 struct SolverSettings {
   std::string oracle = "tebw";
-  double eps = 0.01;
+  double eps = 0.004;
   double T = 45;
-  WeightedLinks weighted_links = WeightedLinks::all;
+  WeightedLinks weighted_links = WeightedLinks::emitters;
   int samples = 16;
   double min_area = 0;
   LowerBound lower_bound = LowerBound::sampled;
@@ -106,14 +106,13 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
       {"eps", &S::eps,
        "Feps: a link is accepted when the oracle's error bound is at most this. The bound is per link, so a receiver "
        "with many links (a floor just under an emitter far larger than it) can be off by more: see docs/results.md, "
-       "\"Hard cases\""},
+       "\"Hard cases\". The seed's tables use 0.01 with --weighted-links all (scripts/reproduce_tables.py)"},
       {"T", &S::T, "penumbra weight in W = T·V(1−V) + 1 (weighted oracles only)"},
       {"weighted-links", &S::weighted_links,
-       "the links whose bound the penumbra weight multiplies (weighted oracles only): all = every link into the "
-       "receiver, as in the seed (default); emitters = only links from emitters, whose shadows the weight measures. "
-       "The Cornell box at --eps 0.005 with emitters: 241k links against 779k at the defaults, 1.1 s against 3.0 s, "
-       "every face within 1% of the path tracer over seeds 0-2, but a mean face error of 0.44-0.49% against 0.37-0.39%, "
-       "and a closed cube's energy 0.22% off at that Feps (docs/results.md)"},
+       "the links whose bound the penumbra weight multiplies (weighted oracles only): emitters = only links from "
+       "emitters, whose shadows the weight measures (default); all = every link into the receiver, as in the seed. "
+       "The Cornell box at the defaults (Feps 0.004): 306k links, 1.2 s, every face within 0.9% of the path tracer "
+       "over seeds 0-4; all at the seed's Feps 0.01: 779k links, 2.5 s, within 1.2% (docs/results.md)"},
       {"samples", &S::samples, "kernel sample pairs per link (stratified, fixed seed)"},
       {"min-area", &S::min_area, "smallest element area in scene units²; 0 means 1e-5 × the scene's total area"},
       {"lower-bound", &S::lower_bound,

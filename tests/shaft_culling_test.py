@@ -132,13 +132,14 @@ class ShaftCulling(unittest.TestCase):
 
     def test_cornell_reports_what_its_blocks_and_lamp_cover(self):
         """The floor under the two blocks and the ceiling behind the lamp, against their areas from the OBJ's
-        corners; within the leaves' resolution at this coarse Feps (3 x 3 points a leaf)."""
+        corners; within the leaves' resolution (3 x 3 points a leaf) at Feps 0.02 (at 0.1, with only the
+        lamp's links weighted, the floor's leaves along the blocks are too coarse: 7% short)."""
         scene = bake_geometry.ObjScene(example("cornell"))
         covering = [f for f in scene.faces if f.object in ("short_block", "tall_block", "light") and abs(f.normal[1]) > 0.99]
         self.assertEqual(len(covering), 3)
         expected = sum(polygon_area(f.corners) for f in covering)
         with tempfile.TemporaryDirectory() as d:
-            stats, _ = bake(example("cornell"), os.path.join(d, "cb"), "--eps", CORNELL_EPS)
+            stats, _ = bake(example("cornell"), os.path.join(d, "cb"), "--eps", "0.02")
         self.assertEqual(stats["effects"]["covered_patches"], 2)  # the floor and the ceiling
         self.assertAlmostEqual(stats["effects"]["covered_area"] / expected, 1, delta=0.04)
 

@@ -51,9 +51,9 @@ def find_executable(configured, addon_directory):
 @dataclass
 class BakeOptions:
     oracle: str = "tebw"
-    eps: float = 0.01
+    eps: float = 0.004
     T: float = 45.0
-    weighted_links: str = "all"  # "emitters": the penumbra weight on the lamps' links alone (--weighted-links)
+    weighted_links: str = "emitters"  # the penumbra weight on the lamps' links alone; "all": every link (--weighted-links)
     samples: int = 16
     vertex_colors: bool = True
     lightmaps: bool = False

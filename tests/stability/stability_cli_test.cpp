@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "solver/settings.h"
 #include "tests/stability/stability_support.h"
 
 namespace penumbra::stability {
@@ -322,19 +323,19 @@ TEST(Budgets, MaxLinksCoarsensWithAWarning) {
   for (const float value : mesh.vertex_values) ASSERT_TRUE(std::isfinite(value));
 }
 
-// A memory budget below what the Cornell box needs at the defaults is met the same way, and stats.json
-// records the budget given and the process's peak resident memory.
+// A memory budget below what the Cornell box needs at the defaults (a peak of 60 MiB on 24 Dec) is met
+// the same way, and stats.json records the budget given and the process's peak resident memory.
 TEST(Budgets, MemoryBudgetCoarsensWithAWarning) {
   const TempDir dir;
   const fs::path out = dir.path() / "out";
   const CommandResult r = run_cli("bake " + quoted(example("cornell")) + " -o " + quoted(out) +
-                                      " --memory-budget 100 --progress plain",
+                                      " --memory-budget 50 --progress plain",
                                   dir.path(), 120);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(contains(r.err, "warning: link or memory budget reached: refining again coarser")) << r.err;
   const nlohmann::json stats = nlohmann::json::parse(read_text(out / "stats.json"));
-  EXPECT_EQ(stats.at("settings").at("memory-budget").get<std::size_t>(), 100u);
-  EXPECT_GT(stats.at("eps").get<double>(), 0.01);  // coarser than the default Feps
+  EXPECT_EQ(stats.at("settings").at("memory-budget").get<std::size_t>(), 50u);
+  EXPECT_GT(stats.at("eps").get<double>(), SolverSettings{}.eps);  // coarser than the default Feps
   EXPECT_GT(stats.at("peak_memory_mib").get<double>(), 1.0);
   const PlyMesh mesh = read_ply(out / "mesh.ply");
   for (const float value : mesh.vertex_values) ASSERT_TRUE(std::isfinite(value));
