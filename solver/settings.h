@@ -147,7 +147,8 @@ inline const std::vector<SolverSettingRow>& solver_setting_table() {
        "excluded); elsewhere a link's samples' visible fraction stands"},
       {"gather-rays", &S::gather_rays,
        "shadow rays from each point toward each emitter, a quarter as many toward each other source of a traced "
-       "link its samples saw partly blocked; where they disagree, four times as many"},
+       "link its samples saw partly blocked; where they disagree, four times as many toward an emitter, twice as many "
+       "toward another source"},
       {"leaf-gather", &S::leaf_gather,
        "on: before the outputs, the final gather runs once at the centre of every leaf light can reach, and those "
        "values replace the solve's, so that output points read sources whose radiosity carries each link's exact "

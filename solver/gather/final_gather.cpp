@@ -31,6 +31,11 @@ constexpr double kFarQuadratureSourceRadii = 8;
 // Toward a source that does not emit, the first round casts this many times fewer rays than toward an
 // emitter: reflected light is dimmer and its shadows softer (M4: the same floor error, 0.8 s sooner).
 constexpr int kIndirectRayDivisor = 4;
+// Where the first round disagrees, the second casts this many times its rays toward an emitter, and as
+// many again toward any other source (24 Dec: the Cornell faces and M4's floor the same as with three
+// times, room938 30.8 s instead of 36.7 s).
+constexpr int kEmitterSecondRound = 3;
+constexpr int kIndirectSecondRound = 1;
 // A link's light is interpolated from a leaf's corners only from sources farther from the leaf than
 // this many times their two radii together: across the leaf the light is then near enough linear that
 // the corners miss under 0.3% of it (Cornell, empty box: the same face means as every link per point;
@@ -69,7 +74,12 @@ double inside_margin(const Element& e, const Vec3& normal, const Vec3& point) {
 }  // namespace
 
 FinalGather::FinalGather(const Scene& scene, SolvedHierarchy solved, const SolverSettings& settings, ProgressObserver* progress)
-    : scene_(scene), solved_(std::move(solved)), gather_rays_(settings.gather_rays), number_(next_number_++) {
+    : scene_(scene),
+      solved_(std::move(solved)),
+      emitter_rays_{settings.gather_rays, kEmitterSecondRound * settings.gather_rays},
+      indirect_rays_{std::max(1, settings.gather_rays / kIndirectRayDivisor),
+                     kIndirectSecondRound * std::max(1, settings.gather_rays / kIndirectRayDivisor)},
+      number_(next_number_++) {
   const Hierarchy& hierarchy = *solved_.hierarchy;
   const std::size_t element_count = solved_.radiosity.size();
   // The reference is the largest reflected radiosity: what texels show, not the lamp's own.
@@ -297,41 +307,43 @@ namespace {
 // another scene, solved earlier in the process, that have the same key.
 struct TargetPattern {
   std::uint64_t gather = 0, key = 0;
-  int patch = -1, first_rays = 0;
+  int patch = -1;
+  RayRounds rays;
   std::vector<Vec3> rounds[2];
 };
 
-const std::vector<Vec3>& target_pattern(std::uint64_t gather, const Element& element, int first_rays, int round) {
+const std::vector<Vec3>& target_pattern(std::uint64_t gather, const Element& element, RayRounds rays, int round) {
   constexpr std::size_t kSlots = 1024;
   // Larger patterns (--gather-rays above this) share one slot, so a thread's cache stays a few MiB.
   constexpr int kCachedRays = 64;
   thread_local std::vector<TargetPattern> cache(kSlots);
-  const std::size_t index = first_rays > kCachedRays ? 0 : (element.key ^ (element.key >> 17) ^ static_cast<std::uint64_t>(element.patch) * 0x9E3779B1u) % kSlots;
+  const std::size_t index = rays.first > kCachedRays ? 0 : (element.key ^ (element.key >> 17) ^ static_cast<std::uint64_t>(element.patch) * 0x9E3779B1u) % kSlots;
   TargetPattern& slot = cache[index];
-  if (slot.gather != gather || slot.key != element.key || slot.patch != element.patch || slot.first_rays != first_rays) {
+  if (slot.gather != gather || slot.key != element.key || slot.patch != element.patch || slot.rays.first != rays.first ||
+      slot.rays.second != rays.second) {
     SampleRng rng(mix_seed(element.key, static_cast<std::uint64_t>(element.patch)));
-    const int rays[2] = {first_rays, 3 * first_rays};
+    const int counts[2] = {rays.first, rays.second};
     for (int r = 0; r < 2; ++r) {
       slot.rounds[r].clear();
-      for (const auto& [u, v] : stratified_unit_square(rays[r], rng)) slot.rounds[r].push_back(element.point(u, v));
+      for (const auto& [u, v] : stratified_unit_square(counts[r], rng)) slot.rounds[r].push_back(element.point(u, v));
     }
-    slot.gather = gather, slot.key = element.key, slot.patch = element.patch, slot.first_rays = first_rays;
+    slot.gather = gather, slot.key = element.key, slot.patch = element.patch, slot.rays = rays;
   }
   return slot.rounds[round];
 }
 
 }  // namespace
 
-// V(x, s): the share of the unoccluded kernel from source element s that reaches x, from first_rays stratified
-// rays toward it; four times as many rays where the first ones disagree. Every point aims at the same
+// V(x, s): the share of the unoccluded kernel from source element s that reaches x, from rays.first stratified
+// rays toward it, and rays.second more where the first ones disagree. Every point aims at the same
 // points of s, so V changes only where a ray crosses a silhouette: smooth shadows, no grain, and no
 // jump between neighbouring points that link the same pieces of the emitter.
-double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element& element, int first_rays) const {
+double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element& element, RayRounds rays) const {
   const Patch& source = scene_.patches[element.patch];
   double weighted_visible = 0, weighted_total = 0;
   int visible_count = 0, cast = 0;
   for (int round = 0; round < 2; ++round) {
-    const std::vector<Vec3>& targets = target_pattern(number_, element, first_rays, round);
+    const std::vector<Vec3>& targets = target_pattern(number_, element, rays, round);
     const int n_rays = static_cast<int>(targets.size());
     for (int start = 0; start < n_rays; start += 16) {
       const int count = std::min(16, n_rays - start);
@@ -379,7 +391,7 @@ Rgb FinalGather::links_at(const Element& leaf, const Vec3& x, const Vec3& n, boo
       if (f <= 0) continue;
       // Untraced, the link's samples' visible fraction stands for the point's, taken over the part of
       // the receiver that light can reach.
-      const double v = trace ? visible_fraction(x, n, *g.source, g.emitter ? gather_rays_ : std::max(1, gather_rays_ / kIndirectRayDivisor))
+      const double v = trace ? visible_fraction(x, n, *g.source, g.emitter ? emitter_rays_ : indirect_rays_)
                              : g.unoccluded ? 1.0 : std::min(1.0, g.visible_fraction * solved_.spread[e->index]);
       gathered += v * source_light(x, n, *g.source, f, g.emitter);
     }

@@ -27,6 +27,11 @@
 
 namespace penumbra {
 
+// Shadow rays from a point toward a source: a first round, and a second where the first disagrees.
+struct RayRounds {
+  int first = 0, second = 0;
+};
+
 // What the solve hands the gather: it keeps the hierarchy, the links and the visibility alive.
 struct SolvedHierarchy {
   std::unique_ptr<Hierarchy> hierarchy;
@@ -82,11 +87,11 @@ class FinalGather {
   Rgb source_light(const Vec3& x, const Vec3& n, const Element& source, double f, bool emitter) const;
   void measure_source_variation();
   void gather_leaves(ProgressObserver* progress);
-  double visible_fraction(const Vec3& x, const Vec3& n, const Element& source, int first_rays) const;
+  double visible_fraction(const Vec3& x, const Vec3& n, const Element& source, RayRounds rays) const;
 
   const Scene& scene_;
   SolvedHierarchy solved_;
-  int gather_rays_;
+  RayRounds emitter_rays_, indirect_rays_;
   std::uint64_t number_;                     // this gather's, unique in the process (its cached ray targets)
   static inline std::atomic<std::uint64_t> next_number_{1};
   std::vector<std::size_t> gathered_begin_;  // gathered links into element e: [begin[e], begin[e+1])
