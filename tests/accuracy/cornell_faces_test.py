@@ -17,9 +17,10 @@ by many dim links that the blocks hide (1.31%). The bound on every face is the i
 holds since --gather-eps became 0.005 (22 Dec: worst 0.70%, mean 0.34%; 0.71% and 0.37% since crossed
 receivers stop at ten times the minimum area); at 0.02 the worst face was the tall block's face 16 at
 -1.60% (blue), the mean 0.62%. Without the gather at the leaves (--leaf-gather off) the worst face is
-+2.19% (face 11) and the mean 0.72%. It holds for the default draw of the samples (--seed 0, worst
-0.70%, mean 0.39% since straddling pairs take Lambert's formula); of seeds 1-4 one puts face 15 at
--1.18% (docs/results.md, "22 Dec, evening").
++2.19% (face 11) and the mean 0.72%. With every link weighted at Feps 0.01 (the defaults until 24 Dec)
+it held for the default draw of the samples alone (seed 1 put face 15 at -1.18%); at today's defaults
+(--weighted-links emitters, Feps 0.004) the Cornell box is checked at seeds 0-4: worst 0.71-0.89%,
+mean 0.45-0.47% in this measure (24 Dec).
 Faces are read at stratified random points (face_means.stratified_points), whose mean is the face's:
 the 40 x 40 cell centres read until 22 Dec put 5.0% of the ceiling behind the lamp, which covers
 4.39% of it, and so read the ceiling 0.6% dark whatever was baked."""
@@ -36,15 +37,20 @@ from face_means import baked_face_means, baked_reference_grid, grid_rms
 SOURCE = os.environ["PENUMBRA_SOURCE_DIR"]
 CLI = os.environ["PENUMBRA_CLI"]
 CASES = [
-    # scene, reference, bound on the floor, on every face, on the mean over faces
-    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.01, 0.005),
-    ("tests/data/scenes/cornell_empty.obj", "tests/data/reference/cornell_empty_faces.json", 0.008, 0.008, 0.008),
+    # scene, reference, bound on the floor, on every face, on the mean over faces, draws of the samples
+    ("examples/cornell/cornell.obj", "tests/data/reference/cornell_faces.json", 0.008, 0.01, 0.005, range(5)),
+    ("tests/data/scenes/cornell_empty.obj", "tests/data/reference/cornell_empty_faces.json", 0.008, 0.008, 0.008, [0]),
 ]
 
 
-def check(scene, reference_file, floor_bound, face_bound, mean_bound):
+def check(scene, reference_file, floor_bound, face_bound, mean_bound, seeds):
+    return [failure for seed in seeds for failure in check_draw(scene, reference_file, floor_bound, face_bound, mean_bound, seed)]
+
+
+def check_draw(scene, reference_file, floor_bound, face_bound, mean_bound, seed):
     reference = json.load(open(os.path.join(SOURCE, reference_file)))["faces"]
-    baked = baked_face_means(CLI, os.path.join(SOURCE, scene))
+    baked = baked_face_means(CLI, os.path.join(SOURCE, scene), "--seed", str(seed))
+    scene = f"{scene} (seed {seed})"
     assert len(reference) == len(baked), "the reference was made from another version of the scene"
     failures, errors = [], []
     for index, (name, mean) in enumerate(baked):
