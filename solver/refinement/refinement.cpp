@@ -686,7 +686,7 @@ void Refiner::refine(Element& r, Element& s, std::vector<Link>& out, bool may_to
                                ((v.forward_carries && is_emitter(s)) || (v.backward_carries && is_emitter(r)));
   if (forward <= 0 && backward <= 0 && !kept_for_gather) return;
   count_link();
-  out.push_back({&r, &s, std::clamp(forward, 0.0, 1.0), std::clamp(backward, 0.0, 1.0),
+  out.push_back({&r, &s, static_cast<float>(std::clamp(forward, 0.0, 1.0)), static_cast<float>(std::clamp(backward, 0.0, 1.0)),
                  static_cast<float>(visible_fraction), static_cast<float>(v.forward_variation),
                  static_cast<float>(v.backward_variation), unoccluded});
 }

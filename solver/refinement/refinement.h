@@ -21,11 +21,12 @@
 
 namespace penumbra {
 
+// 32 bytes: a scene holds millions. Single precision is 1e-7 of a form factor, far below its sampling error.
 struct Link {
   Element* receiver;
   Element* source;
-  double form_factor;          // F(receiver <- source), 0 where that direction carries no light
-  double reverse_form_factor;  // F(source <- receiver), likewise
+  float form_factor;          // F(receiver <- source), 0 where that direction carries no light
+  float reverse_form_factor;  // F(source <- receiver), likewise
   float visible_fraction;      // of the link's sample rays, both draws (1 where no rays are traced)
   // How much the form factor may vary over the receiver, (k_max - k_min) x source area, per direction:
   // the final gather evaluates a link at each point where this, in units of light, is large.

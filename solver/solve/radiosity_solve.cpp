@@ -11,7 +11,7 @@ namespace {
 
 struct Incoming {
   int source;
-  double form_factor;
+  float form_factor;  // as the link holds it
 };
 
 // The hierarchy flattened for the sweeps: children and incoming links by element index.
@@ -115,7 +115,7 @@ class GaussSeidelSweeper {
           gathered_[e] = Rgb(m.reflectance.r * (sum + cluster_irradiance_[e].r));
         } else {
           Rgb sum = cluster_irradiance_[e];
-          for (std::size_t i = begin; i < end; ++i) sum += flat_.incoming[i].form_factor * radiosity_[flat_.incoming[i].source];
+          for (std::size_t i = begin; i < end; ++i) sum += static_cast<double>(flat_.incoming[i].form_factor) * radiosity_[flat_.incoming[i].source];
           gathered_[e] = m.reflectance * sum;
         }
       }
