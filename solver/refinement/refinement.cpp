@@ -753,6 +753,8 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
     enable_flush_to_zero();
     for (std::size_t i = range.begin(); i != range.end(); ++i) {
       refine(*pairs[i].first, *pairs[i].second, per_pair[i], true, nullptr);
+      // A list grown by doubling holds up to twice its links: each is held exactly until all are joined.
+      per_pair[i].shrink_to_fit();
       counter.add(1);
     }
   });
@@ -760,7 +762,10 @@ std::vector<Link> Refiner::refine_all(const std::vector<double>& patch_brightnes
   for (const auto& links : per_pair) total += links.size();
   std::vector<Link> links;
   links.reserve(total);
-  for (auto& batch : per_pair) links.insert(links.end(), batch.begin(), batch.end());
+  for (auto& batch : per_pair) {
+    links.insert(links.end(), batch.begin(), batch.end());
+    std::vector<Link>().swap(batch);
+  }
   return links;
 }
 
