@@ -334,34 +334,46 @@ const std::vector<Vec3>& target_pattern(std::uint64_t gather, const Element& ele
 
 }  // namespace
 
-// V(x, s): the share of the unoccluded kernel from source element s that reaches x, from rays.first stratified
-// rays toward it, and rays.second more where the first ones disagree. Every point aims at the same
-// points of s, so V changes only where a ray crosses a silhouette: smooth shadows, no grain, and no
-// jump between neighbouring points that link the same pieces of the emitter.
-double FinalGather::visible_fraction(const Vec3& x, const Vec3& n, const Element& element, RayRounds rays) const {
-  const Patch& source = scene_.patches[element.patch];
-  double weighted_visible = 0, weighted_total = 0;
-  int visible_count = 0, cast = 0;
+// V(x, s) for every traced link at x: the share of the unoccluded kernel from its source s that reaches
+// x, from rays.first stratified rays toward s, and rays.second more where the first ones disagree. Every
+// point aims at the same points of s, so V changes only where a ray crosses a silhouette: smooth
+// shadows, no grain, and no jump between neighbouring points that link the same pieces of the emitter.
+// The rays of all the links go out in full packets of 16 (a link toward a dim source casts 8).
+void FinalGather::visible_fractions(const Vec3& x, const Vec3& n, std::vector<TracedLink>& links) const {
+  struct Lane {
+    Vec3 target, normal;
+    std::size_t link;
+  };
+  std::vector<Lane> lanes;
+  std::uint64_t cast = 0;
   for (int round = 0; round < 2; ++round) {
-    const std::vector<Vec3>& targets = target_pattern(number_, element, rays, round);
-    const int n_rays = static_cast<int>(targets.size());
-    for (int start = 0; start < n_rays; start += 16) {
-      const int count = std::min(16, n_rays - start);
-      const Vec3* to = targets.data() + start;
-      bool visible[16];
-      solved_.visibility->visible(x, n, to, source.normal, count, visible);
-      for (int i = 0; i < count; ++i) {
-        const double k = form_factor_kernel(x, n, to[i], source.normal);
-        weighted_total += k;
-        if (visible[i]) weighted_visible += k, ++visible_count;
-      }
-      cast += count;
+    lanes.clear();
+    for (std::size_t l = 0; l < links.size(); ++l) {
+      TracedLink& t = links[l];
+      if (round == 1 && (t.visible_count == 0 || t.visible_count == t.cast)) continue;
+      // Copied out: a later link's pattern may take this one's cache slot.
+      const Vec3& normal = scene_.patches[t.source->patch].normal;
+      for (const Vec3& target : target_pattern(number_, *t.source, t.rays, round)) lanes.push_back({target, normal, l});
     }
-    if (visible_count == 0 || visible_count == cast) break;
+    for (std::size_t start = 0; start < lanes.size(); start += 16) {
+      const int count = static_cast<int>(std::min<std::size_t>(16, lanes.size() - start));
+      Vec3 to[16], to_normals[16];
+      bool visible[16];
+      for (int i = 0; i < count; ++i) to[i] = lanes[start + i].target, to_normals[i] = lanes[start + i].normal;
+      solved_.visibility->visible(x, n, to, to_normals, count, visible);
+      for (int i = 0; i < count; ++i) {
+        TracedLink& t = links[lanes[start + i].link];
+        const double k = form_factor_kernel(x, n, to[i], to_normals[i]);
+        t.weighted_total += k;
+        if (visible[i]) t.weighted_visible += k, ++t.visible_count;
+        ++t.cast;
+      }
+    }
+    cast += lanes.size();
   }
-  rays_.fetch_add(static_cast<std::uint64_t>(cast), std::memory_order_relaxed);
-  if (weighted_total > 0) return weighted_visible / weighted_total;
-  return static_cast<double>(visible_count) / cast;
+  rays_.fetch_add(cast, std::memory_order_relaxed);
+  for (TracedLink& t : links)
+    t.visible_fraction = t.weighted_total > 0 ? t.weighted_visible / t.weighted_total : static_cast<double>(t.visible_count) / t.cast;
 }
 
 // Whether a link's light at points of a leaf is taken from the leaf's corners: neither an emitter's
@@ -379,7 +391,14 @@ bool FinalGather::from_corners(const GatheredSource& g, const Element& leaf) con
 // What the links of x's leaf and its ancestors bring to x, those whose light is taken from the corners
 // (from_corners) or the others (per point).
 Rgb FinalGather::links_at(const Element& leaf, const Vec3& x, const Vec3& n, bool on_leaf, bool corner_links) const {
-  Rgb gathered(0.0);
+  struct Carried {
+    const GatheredSource* link;
+    double form_factor, visible_fraction;
+    std::size_t traced;  // index into `traced`, or none
+  };
+  constexpr std::size_t kUntraced = SIZE_MAX;
+  std::vector<Carried> carried;
+  std::vector<TracedLink> traced;
   for (const Element* e = &leaf; e; e = e->parent) {
     for (std::size_t i = gathered_begin_[e->index]; i < gathered_begin_[e->index + 1]; ++i) {
       const GatheredSource& g = gathered_[i];
@@ -389,12 +408,21 @@ Rgb FinalGather::links_at(const Element& leaf, const Vec3& x, const Vec3& n, boo
       const bool trace = g.traced && solved_.visibility && !(g.unoccluded && on_leaf) && (g.emitter || g.visible_fraction < 1);
       const double f = form_factor(x, n, *g.source);
       if (f <= 0) continue;
+      if (trace) {
+        carried.push_back({&g, f, 0.0, traced.size()});
+        traced.push_back({g.source, g.emitter ? emitter_rays_ : indirect_rays_});
+        continue;
+      }
       // Untraced, the link's samples' visible fraction stands for the point's, taken over the part of
       // the receiver that light can reach.
-      const double v = trace ? visible_fraction(x, n, *g.source, g.emitter ? emitter_rays_ : indirect_rays_)
-                             : g.unoccluded ? 1.0 : std::min(1.0, g.visible_fraction * solved_.spread[e->index]);
-      gathered += v * source_light(x, n, *g.source, f, g.emitter);
+      carried.push_back({&g, f, g.unoccluded ? 1.0 : std::min(1.0, g.visible_fraction * solved_.spread[e->index]), kUntraced});
     }
+  }
+  if (!traced.empty()) visible_fractions(x, n, traced);
+  Rgb gathered(0.0);
+  for (const Carried& c : carried) {
+    const double v = c.traced == kUntraced ? c.visible_fraction : traced[c.traced].visible_fraction;
+    gathered += v * source_light(x, n, *c.link->source, c.form_factor, c.link->emitter);
   }
   return gathered;
 }

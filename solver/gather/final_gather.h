@@ -87,7 +87,15 @@ class FinalGather {
   Rgb source_light(const Vec3& x, const Vec3& n, const Element& source, double f, bool emitter) const;
   void measure_source_variation();
   void gather_leaves(ProgressObserver* progress);
-  double visible_fraction(const Vec3& x, const Vec3& n, const Element& source, RayRounds rays) const;
+  // A link traced at a point: its rays, and what they found.
+  struct TracedLink {
+    const Element* source;
+    RayRounds rays;
+    double weighted_visible = 0, weighted_total = 0;
+    int visible_count = 0, cast = 0;
+    double visible_fraction = 0;
+  };
+  void visible_fractions(const Vec3& x, const Vec3& n, std::vector<TracedLink>& links) const;
 
   const Scene& scene_;
   SolvedHierarchy solved_;

@@ -179,6 +179,11 @@ void VisibilityOracle::visible(const Vec3& from, const Vec3& from_normal, const 
   trace(&from, 0, &from_normal, to, &to_normal, 0, count, visible);
 }
 
+void VisibilityOracle::visible(const Vec3& from, const Vec3& from_normal, const Vec3* to, const Vec3* to_normals,
+                               int count, bool* visible) const {
+  trace(&from, 0, &from_normal, to, to_normals, 1, count, visible);
+}
+
 void VisibilityOracle::visible(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
                                int count, bool* visible) const {
   trace(from, 1, from_normals, to, to_normals, 1, count, visible);

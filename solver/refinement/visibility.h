@@ -41,8 +41,10 @@ class VisibilityOracle {
   // are lifted off their surfaces along the given normals by a distance relative to the scene's size.
   void visible(const Vec3* from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal,
                int count, bool* visible) const;
-  // The same for segments that all start at one point.
+  // The same for segments that all start at one point, to one surface or to a surface each.
   void visible(const Vec3& from, const Vec3& from_normal, const Vec3* to, const Vec3& to_normal, int count,
+               bool* visible) const;
+  void visible(const Vec3& from, const Vec3& from_normal, const Vec3* to, const Vec3* to_normals, int count,
                bool* visible) const;
   // The same with a normal per segment, for segments between unrelated surfaces (bench-rays --random).
   void visible(const Vec3* from, const Vec3* from_normals, const Vec3* to, const Vec3* to_normals,
