@@ -49,7 +49,7 @@ struct Packet {
 // starts at from[i * from_stride] (0: every segment from one point, lifted once).
 void fill_packet(const Vec3& centre, double size, const Vec3* from, int from_stride, const Vec3* from_normals, const Vec3* to,
                  const Vec3* to_normals, int normal_stride, int count, Packet& packet) {
-  const Vec3 common_origin = in_scene_frame(from[0], centre, size) + kOffset * from_normals[0];
+  const Vec3 common_origin = from_stride == 0 ? in_scene_frame(from[0], centre, size) + kOffset * from_normals[0] : Vec3(0.0);
   RTCRay16& rays = packet.rays;
   for (int i = 0; i < 16; ++i) {
     packet.valid[i] = i < count ? -1 : 0;
